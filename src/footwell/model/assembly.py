@@ -1,0 +1,228 @@
+"""Turn validated parameters into the numeric arrays of the compiled state derivative.
+
+Everything derived from the parameter files is computed here, once per model: segment masses,
+inertias and centres of mass, joint offsets, contact point coordinates on the body, interior
+surfaces as line segments, muscle constants. The result is a named tuple of numpy arrays and
+floats (:data:`ModelArrays`) that numba compiles against and that pickles cleanly.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import namedtuple
+
+import numpy as np
+
+from footwell.model.schema import MUSCLE_NAMES
+from footwell.physics.passive_riener_edrich1999 import pack_terms
+
+#: contact regions, for output sums
+REGIONS = ("rearfoot_r", "forefoot_r", "rearfoot_l", "forefoot_l", "seat_pan_r", "seat_pan_l", "seat_back")
+#: interior surfaces, in this order in ``surfaces``
+SURFACES = ("toepan", "floorpan", "seat_pan", "seat_back")
+LAW_FOOT, LAW_LINEAR = 0, 1
+
+ModelArrays = namedtuple(
+    "ModelArrays",
+    [
+        # skeleton
+        "seg_mass", "seg_inertia", "seg_com", "joint_offset", "gravity",
+        # muscles (6, order MUSCLE_NAMES)
+        "mus_fmax", "mus_lceopt", "mus_lslack", "mus_width", "mus_lmuscle", "mus_ma", "mus_qref",
+        "mus_umax", "mus_k1", "hill_a", "vmax", "gmax", "beta", "fl_gaussian",
+        # passive joint moments
+        "pe_terms", "pe_const",
+        # contact points
+        "cp_seg", "cp_xy", "cp_law", "cp_region", "cp_surf_lo", "cp_surf_hi", "cp_k", "cp_c",
+        "foot_law", "surfaces", "mu", "v_friction",
+        # belts (0 lap, 1 shoulder)
+        "belt_anchor", "belt_attach", "belt_strain_at_ref", "belt_ref_force",
+    ],
+)
+
+
+def segment_properties(body: dict) -> dict:
+    """Masses (kg), lengths (m), centres of mass (local, m) and inertias (kg m^2) of the 7 segments."""
+    m = body["body"]["mass_kg"]
+    h = body["body"]["height_m"]
+    seg = body["segments"]
+    fg = body["foot_geometry"]
+    out = {}
+    for name in ("hat", "thigh", "shank", "foot"):
+        s = seg[name]
+        length = s["length_fraction"] * h
+        mass = s["mass_fraction"] * m
+        out[name] = {
+            "mass_kg": mass,
+            "length_m": length,
+            "inertia_kg_m2": mass * (s["gyration_fraction_about_com"] * length) ** 2,
+        }
+    ankle_h = fg["ankle_height_fraction"] * h
+    heel_x = -fg["heel_behind_ankle_fraction"] * h
+    foot_len = out["foot"]["length_m"]
+    out["hat"]["com_xy_m"] = (0.0, seg["hat"]["com_fraction_from_proximal"] * out["hat"]["length_m"])
+    out["thigh"]["com_xy_m"] = (0.0, -seg["thigh"]["com_fraction_from_proximal"] * out["thigh"]["length_m"])
+    out["shank"]["com_xy_m"] = (0.0, -seg["shank"]["com_fraction_from_proximal"] * out["shank"]["length_m"])
+    out["foot"]["com_xy_m"] = (heel_x + seg["foot"]["com_fraction_from_proximal"] * foot_len, -0.5 * ankle_h)
+    out["foot"]["heel_xy_m"] = (heel_x, -ankle_h)
+    out["foot"]["toe_xy_m"] = (heel_x + foot_len, -ankle_h)
+    out["hat"]["shoulder_xy_m"] = (0.0, out["hat"]["length_m"])
+    return out
+
+
+def interior_surfaces(vehicle: dict) -> np.ndarray:
+    """Line segments (start x, start y, end x, end y) of toepan, floorpan, seat pan, seat back in
+    the vehicle frame at rest. The occupant side is to the left of start -> end."""
+    tp = vehicle["toepan"]
+    fl = vehicle["floorpan"]
+    a = math.radians(tp["angle_deg"])
+    d = np.array([math.cos(a), math.sin(a)])
+    ref = np.array(tp["reference_point_xy_m"], dtype=float)
+    # junction of the toepan line with the floor
+    s_j = (fl["height_m"] - ref[1]) / d[1]
+    junction = ref + s_j * d
+    top = ref + tp["extent_above_reference_m"] * d
+    sp = vehicle["seat_pan"]
+    b = math.tan(math.radians(sp["angle_deg"]))
+    rp = sp["reference_point_xy_m"]
+    pan0 = (sp["rear_end_x_m"], rp[1] + (sp["rear_end_x_m"] - rp[0]) * b)
+    pan1 = (sp["front_end_x_m"], rp[1] + (sp["front_end_x_m"] - rp[0]) * b)
+    sb = vehicle["seat_back"]
+    g = math.radians(sb["angle_from_vertical_deg"])
+    up = np.array([-math.sin(g), math.cos(g)])
+    sref = np.array(sb["reference_point_xy_m"], dtype=float)
+    back_top = sref + sb["extent_above_reference_m"] * up
+    back_bottom = sref - sb["extent_below_reference_m"] * up
+    return np.array(
+        [
+            [junction[0], junction[1], top[0], top[1]],
+            [fl["rear_end_x_m"], fl["height_m"], junction[0], junction[1]],
+            [pan0[0], pan0[1], pan1[0], pan1[1]],
+            [back_top[0], back_top[1], back_bottom[0], back_bottom[1]],
+        ],
+        dtype=np.float64,
+    )
+
+
+def foot_point_coordinates(seg: dict, contact: dict) -> tuple[np.ndarray, np.ndarray]:
+    """Local coordinates of the foot contact points (evenly on the sole, heel to toe tip) and
+    whether each is a rearfoot point."""
+    n = contact["foot_contact"]["points_per_foot"]
+    hx, hy = seg["foot"]["heel_xy_m"]
+    tx, _ = seg["foot"]["toe_xy_m"]
+    x = np.linspace(hx, tx, n)
+    rear = (x - hx) <= contact["foot_contact_points"]["rearfoot_fraction_of_length"] * (tx - hx) + 1e-12
+    return np.column_stack([x, np.full(n, hy)]), rear
+
+
+def assemble(model) -> ModelArrays:
+    """Build the :data:`ModelArrays` of a validated model."""
+    p = model.params
+    seg = segment_properties(p["body"])
+    names = ["hat", "thigh", "shank", "foot", "thigh", "shank", "foot"]
+    seg_mass = np.array([seg[n]["mass_kg"] for n in names])
+    seg_inertia = np.array([seg[n]["inertia_kg_m2"] for n in names])
+    seg_com = np.array([seg[n]["com_xy_m"] for n in names], dtype=np.float64)
+    lt = seg["thigh"]["length_m"]
+    ls = seg["shank"]["length_m"]
+    joint_offset = np.array([[0, 0], [0, 0], [0, -lt], [0, -ls], [0, 0], [0, -lt], [0, -ls]], dtype=np.float64)
+
+    mus = p["muscles"]
+    rows = [mus[n] for n in MUSCLE_NAMES]
+    ref = mus["length_reference"]
+    fv = mus["force_velocity"]
+    see = mus["series_elastic"]
+
+    c = p["contact"]
+    foot_xy, rear = foot_point_coordinates(seg, c)
+    nf = foot_xy.shape[0]
+    spp = c["seat_pan_contact_points"]
+    nt = c["seat_pan_contact"]["points_per_thigh"]
+    along = np.linspace(spp["from_fraction_of_thigh"], spp["to_fraction_of_thigh"], nt) * lt
+    thigh_xy = np.column_stack([np.full(nt, -spp["posterior_offset_m"]), -along])
+    sbp = c["seat_back_contact_points"]
+    back_xy = np.array([sbp["lumbar_xy_m"], sbp["thoracic_xy_m"]], dtype=np.float64)
+
+    cp_seg, cp_xy, cp_law, cp_region, lo, hi, k, cc = [], [], [], [], [], [], [], []
+
+    def add(seg_index, xy, law, region, surf_lo, surf_hi, kk=0.0, cd=0.0):
+        for i in range(xy.shape[0]):
+            cp_seg.append(seg_index)
+            cp_xy.append(xy[i])
+            cp_law.append(law)
+            cp_region.append(region[i] if np.ndim(region) else region)
+            lo.append(surf_lo)
+            hi.append(surf_hi)
+            k.append(kk)
+            cc.append(cd)
+
+    add(3, foot_xy, LAW_FOOT, np.where(rear, 0, 1), 0, 2)
+    add(6, foot_xy, LAW_FOOT, np.where(rear, 2, 3), 0, 2)
+    spc = c["seat_pan_contact"]
+    add(1, thigh_xy, LAW_LINEAR, 4, 2, 3, spc["stiffness_N_per_m"], spc["damping_N_s_per_m"])
+    add(4, thigh_xy, LAW_LINEAR, 5, 2, 3, spc["stiffness_N_per_m"], spc["damping_N_s_per_m"])
+    sbc = c["seat_back_contact"]
+    add(0, back_xy, LAW_LINEAR, 6, 3, 4, sbc["stiffness_N_per_m"], sbc["damping_N_s_per_m"])
+
+    fc = c["foot_contact"]
+    pe_terms, pe_const = pack_terms(p["passive"])
+    v = p["vehicle"]
+    belts = c["belts"]
+    return ModelArrays(
+        seg_mass=seg_mass,
+        seg_inertia=seg_inertia,
+        seg_com=seg_com,
+        joint_offset=joint_offset,
+        gravity=float(p["body"]["gravity"]["acceleration_m_per_s2"]),
+        mus_fmax=np.array([r["fmax_N"] for r in rows]),
+        mus_lceopt=np.array([r["lceopt_m"] for r in rows]),
+        mus_lslack=np.array([r["lslack_m"] for r in rows]),
+        mus_width=np.array([r["width"] for r in rows]),
+        mus_lmuscle=np.array([r["lmuscle_m"] for r in rows]),
+        mus_ma=np.array([[r["moment_arm_hip_m"], r["moment_arm_knee_m"], r["moment_arm_ankle_m"]] for r in rows]),
+        mus_qref=np.array([ref["hip_reference_rad"], ref["knee_reference_rad"], ref["ankle_reference_rad"]]),
+        mus_umax=float(see["strain_at_fmax"]),
+        mus_k1=float(see["linear_stiffness_fmax_per_m"]),
+        hill_a=float(fv["hill_a"]),
+        vmax=float(fv["vmax_lceopt_per_s"]),
+        gmax=float(fv["gmax"]),
+        beta=float(fv["damping_fmax_per_lceopt_per_s"]),
+        fl_gaussian=mus["force_length"]["shape"] == "gaussian",
+        pe_terms=pe_terms,
+        pe_const=pe_const,
+        cp_seg=np.array(cp_seg, dtype=np.int64),
+        cp_xy=np.array(cp_xy, dtype=np.float64),
+        cp_law=np.array(cp_law, dtype=np.int64),
+        cp_region=np.array(cp_region, dtype=np.int64),
+        cp_surf_lo=np.array(lo, dtype=np.int64),
+        cp_surf_hi=np.array(hi, dtype=np.int64),
+        cp_k=np.array(k, dtype=np.float64),
+        cp_c=np.array(cc, dtype=np.float64),
+        foot_law=np.array([fc["a_N_per_m_b"], fc["b"], fc["c_N"], fc["d"], fc["e"], c["foot_contact_regularisation"]["velocity_m_per_s"]]),
+        surfaces=interior_surfaces(v),
+        mu=float(c["friction"]["coefficient"]),
+        v_friction=float(c["friction_smoothing"]["velocity_m_per_s"]),
+        belt_anchor=np.array([v["belt_anchors"]["lap_xy_m"], v["belt_anchors"]["shoulder_xy_m"]], dtype=np.float64),
+        belt_attach=np.array([belts["lap"]["attachment_xy_m"], belts["shoulder"]["attachment_xy_m"]], dtype=np.float64),
+        belt_strain_at_ref=np.array([belts["lap"]["elongation_at_reference_force"], belts["shoulder"]["elongation_at_reference_force"]]),
+        belt_ref_force=np.array([belts["lap"]["reference_force_N"], belts["shoulder"]["reference_force_N"]]),
+    )
+
+
+def design_posture_q(vehicle: dict) -> np.ndarray:
+    """Generalised coordinates (9,) of the vehicle file's design posture (hip at the H-point)."""
+    d = vehicle["design_posture"]
+    r = math.radians
+    return np.array(
+        [
+            0.0,
+            d["hip_lift_m"],
+            r(d["hat_angle_deg"]),
+            r(d["right_hip_flexion_deg"]),
+            r(d["right_knee_angle_deg"]),
+            r(d["right_ankle_angle_deg"]),
+            r(d["left_hip_flexion_deg"]),
+            r(d["left_knee_angle_deg"]),
+            r(d["left_ankle_angle_deg"]),
+        ]
+    )

@@ -1,0 +1,382 @@
+"""Compiled adaptive integrators for the footwell state derivative.
+
+Why not scipy: scipy.integrate's solvers call back into Python at every stage, and that call
+costs more than the state derivative itself (measured in benchmarks/run.py, where the
+scipy route is the baseline). No maintained package offers an adaptive integrator that numba
+code can call (numbalsoda and numbakit-ode were last released in 2022). So the two textbook
+methods below are compiled together with the model, and tests check them against
+scipy.integrate.solve_ivp at tight tolerance.
+
+* ``dopri5``: explicit Runge-Kutta 5(4) of Dormand & Prince with the PI step control and the
+  4th-order dense output of Hairer, Norsett & Wanner (Solving ODEs I, sec. II.4-II.6, code
+  DOPRI5). The default for crash simulations.
+* ``rosenbrock23``: the L-stable 2(3) Rosenbrock pair of Shampine & Reichelt (1997, MATLAB
+  ode23s) with finite-difference Jacobian and time derivative, for stiff phases (long static
+  braking settles).
+
+Both write states at the requested output times (dense output), stop with a status on a
+non-finite or out-of-bounds state and report the offending state index and the time.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from footwell.numerics.compile import njit
+from footwell.numerics.linalg import lu_factor_inplace, lu_solve_inplace
+from footwell.numerics.rhs import STATUS_OK, evaluate
+
+# termination codes (shared with footwell.simulate)
+SUCCESS = 0
+MAX_STEPS = 1
+STEP_TOO_SMALL = 2
+RHS_FAILED = 3
+OUT_OF_BOUNDS = 4
+NONFINITE_STATE = 5
+
+STATUS_TEXT = {
+    SUCCESS: "success",
+    MAX_STEPS: "maximum number of steps reached",
+    STEP_TOO_SMALL: "step size became too small",
+    RHS_FAILED: "state derivative failed (mass matrix not positive definite or non-finite value)",
+    OUT_OF_BOUNDS: "state left its physical bounds",
+    NONFINITE_STATE: "state became NaN or Inf",
+}
+
+# Dormand-Prince 5(4) coefficients
+_C2, _C3, _C4, _C5 = 0.2, 0.3, 0.8, 8.0 / 9.0
+_A21 = 0.2
+_A31, _A32 = 3.0 / 40.0, 9.0 / 40.0
+_A41, _A42, _A43 = 44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0
+_A51, _A52, _A53, _A54 = 19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0
+_A61, _A62, _A63, _A64, _A65 = 9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0
+_A71, _A73, _A74, _A75, _A76 = 35.0 / 384.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0
+_E1, _E3, _E4, _E5, _E6, _E7 = 71.0 / 57600.0, -71.0 / 16695.0, 71.0 / 1920.0, -17253.0 / 339200.0, 22.0 / 525.0, -1.0 / 40.0
+_D1 = -12715105075.0 / 11282082432.0
+_D3 = 87487479700.0 / 32700410799.0
+_D4 = -10690763975.0 / 1880347072.0
+_D5 = 701980252875.0 / 199316789632.0
+_D6 = -1453857185.0 / 822651844.0
+_D7 = 69997945.0 / 29380423.0
+
+
+@njit
+def _check_state(x, bounds):
+    """-1 if the state is finite and within bounds, else the index of the first bad component
+    (offset by len(x) for a bounds violation)."""
+    n = x.shape[0]
+    for i in range(n):
+        if not math.isfinite(x[i]):
+            return i
+    for i in range(n):
+        if abs(x[i]) > bounds[i]:
+            return n + i
+    return -1
+
+
+@njit
+def _error_norm(err, y0, y1, rtol, atol):
+    s = 0.0
+    n = y0.shape[0]
+    for i in range(n):
+        sc = atol[i] + rtol * max(abs(y0[i]), abs(y1[i]))
+        e = err[i] / sc
+        s += e * e
+    return math.sqrt(s / n)
+
+
+@njit
+def dopri5(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bounds, x_out):
+    """Integrate dx/dt = f(t, x) from t0 to t_end with Dormand-Prince 5(4).
+
+    States at the sorted output times ``t_out`` (within [t0, t_end]) are written to x_out rows.
+    ``atol`` is per state component. Returns (status, n_written, t_last, bad_index, nfev,
+    n_accepted, n_rejected); bad_index is -1, or the state index that went non-finite, or
+    len(x0) + index for a state outside ``bounds``.
+    """
+    n = x0.shape[0]
+    nout = t_out.shape[0]
+    dummy = np.empty(1)
+    y = x0.copy()
+    y1 = np.empty(n)
+    ytmp = np.empty(n)
+    k1 = np.empty(n)
+    k2 = np.empty(n)
+    k3 = np.empty(n)
+    k4 = np.empty(n)
+    k5 = np.empty(n)
+    k6 = np.empty(n)
+    k7 = np.empty(n)
+    err = np.empty(n)
+    r1 = np.empty(n)
+    r2 = np.empty(n)
+    r3 = np.empty(n)
+    r4 = np.empty(n)
+    r5 = np.empty(n)
+    t = t0
+    nfev = 0
+    nacc = 0
+    nrej = 0
+    iout = 0
+    while iout < nout and t_out[iout] <= t0:
+        for i in range(n):
+            x_out[iout, i] = y[i]
+        iout += 1
+    if evaluate(t, y, m, inp, k1, dummy, False) != STATUS_OK:
+        return RHS_FAILED, iout, t, -1, 1, 0, 0
+    nfev += 1
+    # initial step (Hairer's heuristic, simplified)
+    h = h0
+    if h <= 0.0:
+        d0 = 0.0
+        d1 = 0.0
+        for i in range(n):
+            sc = atol[i] + rtol * abs(y[i])
+            d0 += (y[i] / sc) ** 2
+            d1 += (k1[i] / sc) ** 2
+        d0 = math.sqrt(d0 / n)
+        d1 = math.sqrt(d1 / n)
+        h = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
+        h = min(h, h_max)
+    facold = 1e-4
+    steps = 0
+    while t < t_end:
+        if steps >= max_steps:
+            return MAX_STEPS, iout, t, -1, nfev, nacc, nrej
+        steps += 1
+        if t + 1.01 * h >= t_end:
+            h = t_end - t
+        if h < 1e-14 * max(1.0, abs(t)):
+            return STEP_TOO_SMALL, iout, t, -1, nfev, nacc, nrej
+        for i in range(n):
+            ytmp[i] = y[i] + h * _A21 * k1[i]
+        st = evaluate(t + _C2 * h, ytmp, m, inp, k2, dummy, False)
+        for i in range(n):
+            ytmp[i] = y[i] + h * (_A31 * k1[i] + _A32 * k2[i])
+        st |= evaluate(t + _C3 * h, ytmp, m, inp, k3, dummy, False)
+        for i in range(n):
+            ytmp[i] = y[i] + h * (_A41 * k1[i] + _A42 * k2[i] + _A43 * k3[i])
+        st |= evaluate(t + _C4 * h, ytmp, m, inp, k4, dummy, False)
+        for i in range(n):
+            ytmp[i] = y[i] + h * (_A51 * k1[i] + _A52 * k2[i] + _A53 * k3[i] + _A54 * k4[i])
+        st |= evaluate(t + _C5 * h, ytmp, m, inp, k5, dummy, False)
+        for i in range(n):
+            ytmp[i] = y[i] + h * (_A61 * k1[i] + _A62 * k2[i] + _A63 * k3[i] + _A64 * k4[i] + _A65 * k5[i])
+        st |= evaluate(t + h, ytmp, m, inp, k6, dummy, False)
+        for i in range(n):
+            y1[i] = y[i] + h * (_A71 * k1[i] + _A73 * k3[i] + _A74 * k4[i] + _A75 * k5[i] + _A76 * k6[i])
+        st |= evaluate(t + h, y1, m, inp, k7, dummy, False)
+        nfev += 6
+        if st != STATUS_OK:
+            # a failed stage: retry with a smaller step before giving up
+            h *= 0.25
+            nrej += 1
+            if h < 1e-12:
+                return RHS_FAILED, iout, t, -1, nfev, nacc, nrej
+            continue
+        for i in range(n):
+            err[i] = h * (_E1 * k1[i] + _E3 * k3[i] + _E4 * k4[i] + _E5 * k5[i] + _E6 * k6[i] + _E7 * k7[i])
+        e = _error_norm(err, y, y1, rtol, atol)
+        if not math.isfinite(e):
+            h *= 0.25
+            nrej += 1
+            continue
+        fac11 = e**0.17
+        fac = fac11 / facold**0.04
+        fac = max(0.2, min(10.0, fac / 0.9))
+        hnew = h / fac
+        if e <= 1.0:
+            facold = max(e, 1e-4)
+            nacc += 1
+            # dense output for the output times in (t, t + h]
+            if iout < nout and t_out[iout] <= t + h:
+                for i in range(n):
+                    ydiff = y1[i] - y[i]
+                    bspl = h * k1[i] - ydiff
+                    r1[i] = y[i]
+                    r2[i] = ydiff
+                    r3[i] = bspl
+                    r4[i] = ydiff - h * k7[i] - bspl
+                    r5[i] = h * (_D1 * k1[i] + _D3 * k3[i] + _D4 * k4[i] + _D5 * k5[i] + _D6 * k6[i] + _D7 * k7[i])
+                while iout < nout and t_out[iout] <= t + h:
+                    th = (t_out[iout] - t) / h
+                    th1 = 1.0 - th
+                    for i in range(n):
+                        x_out[iout, i] = r1[i] + th * (r2[i] + th1 * (r3[i] + th * (r4[i] + th1 * r5[i])))
+                    iout += 1
+            t = t + h
+            for i in range(n):
+                y[i] = y1[i]
+                k1[i] = k7[i]
+            bad = _check_state(y, bounds)
+            if bad >= 0:
+                return (NONFINITE_STATE if bad < n else OUT_OF_BOUNDS), iout, t, bad, nfev, nacc, nrej
+            if hnew > h_max:
+                hnew = h_max
+            h = hnew
+        else:
+            hnew = h / min(10.0, fac11 / 0.9)
+            nrej += 1
+            h = hnew
+    return SUCCESS, iout, t, -1, nfev, nacc, nrej
+
+
+@njit
+def _jacobian_fd(t, y, f0, m, inp, J, ytmp, ftmp, atol):
+    """Forward-difference Jacobian df/dx; returns the number of evaluations (or -1 on failure)."""
+    n = y.shape[0]
+    dummy = np.empty(1)
+    for i in range(n):
+        ytmp[i] = y[i]
+    for j in range(n):
+        dj = math.sqrt(2.2e-16) * max(abs(y[j]), 1e3 * atol[j], 1e-6)
+        ytmp[j] = y[j] + dj
+        if evaluate(t, ytmp, m, inp, ftmp, dummy, False) != STATUS_OK:
+            return -1
+        for i in range(n):
+            J[i, j] = (ftmp[i] - f0[i]) / dj
+        ytmp[j] = y[j]
+    return n
+
+
+@njit
+def rosenbrock23(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bounds, x_out, jac_age_max):
+    """Integrate with the Shampine-Reichelt L-stable Rosenbrock 2(3) pair (ode23s).
+
+    The Jacobian is recomputed after a rejected step or after ``jac_age_max`` accepted steps
+    (the pair keeps its order with an outdated Jacobian only approximately, so the error
+    estimate decides). Output by Hermite-cubic interpolation. Same returns as :func:`dopri5`.
+    """
+    n = x0.shape[0]
+    nout = t_out.shape[0]
+    dummy = np.empty(1)
+    d = 1.0 / (2.0 + math.sqrt(2.0))
+    e32 = 6.0 + math.sqrt(2.0)
+    y = x0.copy()
+    ynew = np.empty(n)
+    f0 = np.empty(n)
+    f1 = np.empty(n)
+    f2 = np.empty(n)
+    k1 = np.empty(n)
+    k2 = np.empty(n)
+    k3 = np.empty(n)
+    ytmp = np.empty(n)
+    ftmp = np.empty(n)
+    J = np.empty((n, n))
+    T = np.empty(n)
+    W = np.empty((n, n))
+    piv = np.empty(n, dtype=np.int64)
+    t = t0
+    iout = 0
+    nfev = 0
+    nacc = 0
+    nrej = 0
+    while iout < nout and t_out[iout] <= t0:
+        for i in range(n):
+            x_out[iout, i] = y[i]
+        iout += 1
+    if evaluate(t, y, m, inp, f0, dummy, False) != STATUS_OK:
+        return RHS_FAILED, iout, t, -1, 1, 0, 0
+    nfev += 1
+    h = h0 if h0 > 0.0 else 1e-4
+    h = min(h, h_max)
+    jac_fresh = False
+    jac_age = jac_age_max + 1
+    steps = 0
+    w_h = -1.0
+    while t < t_end:
+        if steps >= max_steps:
+            return MAX_STEPS, iout, t, -1, nfev, nacc, nrej
+        steps += 1
+        if t + 1.01 * h >= t_end:
+            h = t_end - t
+        if h < 1e-14 * max(1.0, abs(t)):
+            return STEP_TOO_SMALL, iout, t, -1, nfev, nacc, nrej
+        if jac_age > jac_age_max:
+            ne = _jacobian_fd(t, y, f0, m, inp, J, ytmp, ftmp, atol)
+            if ne < 0:
+                return RHS_FAILED, iout, t, -1, nfev, nacc, nrej
+            nfev += ne
+            # time derivative df/dt (the pulse makes f non-autonomous)
+            dt_fd = math.sqrt(2.2e-16) * max(abs(t), 1e-3)
+            if evaluate(t + dt_fd, y, m, inp, ftmp, dummy, False) != STATUS_OK:
+                return RHS_FAILED, iout, t, -1, nfev, nacc, nrej
+            nfev += 1
+            for i in range(n):
+                T[i] = (ftmp[i] - f0[i]) / dt_fd
+            jac_age = 0
+            jac_fresh = True
+            w_h = -1.0
+        if w_h != h:
+            for i in range(n):
+                for j in range(n):
+                    W[i, j] = -h * d * J[i, j]
+                W[i, i] += 1.0
+            if not lu_factor_inplace(W, piv):
+                return RHS_FAILED, iout, t, -1, nfev, nacc, nrej
+            w_h = h
+        for i in range(n):
+            k1[i] = f0[i] + h * d * T[i]
+        lu_solve_inplace(W, piv, k1)
+        for i in range(n):
+            ytmp[i] = y[i] + 0.5 * h * k1[i]
+        st = evaluate(t + 0.5 * h, ytmp, m, inp, f1, dummy, False)
+        for i in range(n):
+            k2[i] = f1[i] - k1[i]
+        lu_solve_inplace(W, piv, k2)
+        for i in range(n):
+            k2[i] += k1[i]
+            ynew[i] = y[i] + h * k2[i]
+        st |= evaluate(t + h, ynew, m, inp, f2, dummy, False)
+        nfev += 2
+        if st != STATUS_OK:
+            h *= 0.25
+            nrej += 1
+            jac_age = jac_age_max + 1
+            continue
+        for i in range(n):
+            k3[i] = f2[i] - e32 * (k2[i] - f1[i]) - 2.0 * (k1[i] - f0[i]) + h * d * T[i]
+        lu_solve_inplace(W, piv, k3)
+        s = 0.0
+        for i in range(n):
+            ei = h / 6.0 * (k1[i] - 2.0 * k2[i] + k3[i])
+            sc = atol[i] + rtol * max(abs(y[i]), abs(ynew[i]))
+            s += (ei / sc) ** 2
+        e = math.sqrt(s / n)
+        if not math.isfinite(e):
+            h *= 0.25
+            nrej += 1
+            jac_age = jac_age_max + 1
+            continue
+        fac = 0.8 * (1.0 / max(e, 1e-10)) ** (1.0 / 3.0)
+        if e <= 1.0:
+            nacc += 1
+            jac_age += 1
+            # Hermite cubic between (t, y, f0) and (t + h, ynew, f2)
+            while iout < nout and t_out[iout] <= t + h:
+                th = (t_out[iout] - t) / h
+                h00 = (1.0 + 2.0 * th) * (1.0 - th) ** 2
+                h10 = th * (1.0 - th) ** 2
+                h01 = th * th * (3.0 - 2.0 * th)
+                h11 = th * th * (th - 1.0)
+                for i in range(n):
+                    x_out[iout, i] = h00 * y[i] + h10 * h * f0[i] + h01 * ynew[i] + h11 * h * f2[i]
+                iout += 1
+            t = t + h
+            for i in range(n):
+                y[i] = ynew[i]
+                f0[i] = f2[i]
+            bad = _check_state(y, bounds)
+            if bad >= 0:
+                return (NONFINITE_STATE if bad < n else OUT_OF_BOUNDS), iout, t, bad, nfev, nacc, nrej
+            jac_fresh = False
+            hn = h * min(5.0, fac)
+            h = min(hn, h_max)
+        else:
+            nrej += 1
+            if not jac_fresh:
+                jac_age = jac_age_max + 1
+            h = h * max(0.1, fac)
+    return SUCCESS, iout, t, -1, nfev, nacc, nrej

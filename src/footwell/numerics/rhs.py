@@ -1,0 +1,361 @@
+"""The compiled state derivative of the footwell model: a pure function of (t, x, model, inputs).
+
+State x (24): q (9 generalised coordinates, see physics/skeleton_gait2d.py), qd (9), and the
+normalised CE length L_CE/L_CEopt of the six right-leg muscles (order of
+``footwell.model.schema.MUSCLE_NAMES``). ``evaluate`` writes dx/dt and, on request, every force
+of interest (layout :data:`OUTPUT_NAMES`) into caller-owned arrays and returns a status code.
+
+The equations come from the physics modules; this module only assembles them:
+gravity, foot/seat/back contacts with friction (relative to the moving interior), belts,
+passive joint moments, muscles, then M qdd = Q - C.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import namedtuple
+
+import numpy as np
+
+from footwell.model.assembly import LAW_FOOT, REGIONS
+from footwell.model.layout import NMUS, NX, STATE_NAMES  # noqa: F401 (re-exported)
+from footwell.model.schema import MUSCLE_NAMES
+from footwell.numerics.compile import njit
+from footwell.numerics.linalg import cholesky_solve_inplace
+from footwell.physics.contact_laws import (
+    belt_tension,
+    foot_contact_wright1998,
+    linear_spring_damper,
+    smooth_coulomb_friction,
+)
+from footwell.physics.muscle_hill_gerritsen1998 import ce_velocity, force_length, see_force
+from footwell.physics.passive_riener_edrich1999 import riener_edrich_moments
+from footwell.physics.skeleton_gait2d import (
+    NQ,
+    NSEG,
+    frames,
+    generalized_forces_from_segment_loads,
+    mass_matrix_and_bias,
+    point_jacobian,
+    point_velocity,
+    point_world,
+)
+from footwell.physics.vehicle_pulse import vehicle_motion
+
+
+#: numeric inputs of one simulation (activations, switches, belt rest lengths, vehicle motion)
+Inputs = namedtuple(
+    "Inputs",
+    ["act", "muscles_on", "belts_on", "belt_rest", "pulse_t0", "pulse_dt", "pulse_a", "pulse_v", "pulse_d"],
+)
+
+# ----- output layout -----
+_names: list[str] = []
+for _r in REGIONS:
+    _names += [f"{_r}_Fx_N", f"{_r}_Fy_N", f"{_r}_Fn_N"]
+_names += [f"F_{m}_N" for m in MUSCLE_NAMES]
+_names += [f"vce_{m}_lceopt_per_s" for m in MUSCLE_NAMES]
+_names += ["F_lap_belt_N", "F_shoulder_belt_N"]
+_names += [f"M_passive_{j}_Nm" for j in ("hip_r", "knee_r", "ankle_r", "hip_l", "knee_l", "ankle_l")]
+_names += [f"M_muscle_{j}_Nm" for j in ("hip_r", "knee_r", "ankle_r")]
+_names += ["F_ankle_hinge_r_x_N", "F_ankle_hinge_r_y_N", "F_ankle_hinge_l_x_N", "F_ankle_hinge_l_y_N"]
+_names += ["F_RF_N", "F_FF_N", "F_AT_N", "F_AJ_N", "F_AJC_N", "F_RF_l_N", "F_AJ_l_N"]
+_names += ["heel_gap_r_m", "heel_gap_l_m", "max_penetration_foot_m", "max_penetration_seat_m"]
+_names += ["vehicle_x_m", "vehicle_vx_m_per_s", "vehicle_ax_m_per_s2"]
+OUTPUT_NAMES = tuple(_names)
+NOUT = len(OUTPUT_NAMES)
+OUT = {n: i for i, n in enumerate(OUTPUT_NAMES)}
+
+_O_REG = OUT[f"{REGIONS[0]}_Fx_N"]
+_O_MUS = OUT["F_glutei_N"]
+_O_VCE = OUT["vce_glutei_lceopt_per_s"]
+_O_BELT = OUT["F_lap_belt_N"]
+_O_PASS = OUT["M_passive_hip_r_Nm"]
+_O_MMOM = OUT["M_muscle_hip_r_Nm"]
+_O_HINGE = OUT["F_ankle_hinge_r_x_N"]
+_O_RF = OUT["F_RF_N"]
+_O_GAP = OUT["heel_gap_r_m"]
+_O_VEH = OUT["vehicle_x_m"]
+
+STATUS_OK = 0
+STATUS_SINGULAR = 1
+STATUS_NONFINITE = 2
+
+
+@njit
+def evaluate(t, x, m, inp, dx, out, want_out):
+    """Write dx/dt into ``dx`` (24,) and, if ``want_out``, the outputs into ``out`` (NOUT,).
+
+    ``m`` is a :data:`~footwell.model.assembly.ModelArrays`, ``inp`` an :data:`Inputs`.
+    Returns STATUS_OK, STATUS_SINGULAR (mass matrix not positive definite) or STATUS_NONFINITE.
+    """
+    q = x[0:NQ]
+    qd = x[NQ : 2 * NQ]
+    theta, omega, origin, ovel = frames(q, qd, m.joint_offset)
+    M = np.empty((NQ, NQ))
+    C = np.empty(NQ)
+    com = np.empty((NSEG, 2))
+    com_bias = np.empty((NSEG, 2))
+    mass_matrix_and_bias(theta, omega, origin, m.seg_mass, m.seg_inertia, m.seg_com, M, C, com, com_bias)
+
+    seg_f = np.zeros((NSEG, 2))
+    seg_mo = np.zeros(NSEG)
+    g = m.gravity
+    for s in range(NSEG):
+        fy = -m.seg_mass[s] * g
+        seg_f[s, 1] += fy
+        seg_mo[s] += com[s, 0] * fy
+
+    if want_out:
+        for i in range(out.shape[0]):
+            out[i] = 0.0
+
+    # ---- interior motion and surfaces (unit tangent, normal to the occupant side) ----
+    vd, vv, va = vehicle_motion(t, inp.pulse_t0, inp.pulse_dt, inp.pulse_a, inp.pulse_v, inp.pulse_d)
+    nsurf = m.surfaces.shape[0]
+    sx = np.empty(nsurf)
+    sy = np.empty(nsurf)
+    ux = np.empty(nsurf)
+    uy = np.empty(nsurf)
+    slen = np.empty(nsurf)
+    for j in range(nsurf):
+        x0 = m.surfaces[j, 0] + vd
+        y0 = m.surfaces[j, 1]
+        dxs = m.surfaces[j, 2] - m.surfaces[j, 0]
+        dys = m.surfaces[j, 3] - m.surfaces[j, 1]
+        length = math.sqrt(dxs * dxs + dys * dys)
+        sx[j] = x0
+        sy[j] = y0
+        ux[j] = dxs / length
+        uy[j] = dys / length
+        slen[j] = length
+
+    # ---- contact points ----
+    fl = m.foot_law
+    max_pen_foot = 0.0
+    max_pen_seat = 0.0
+    for i in range(m.cp_seg.shape[0]):
+        s = m.cp_seg[i]
+        px, py = point_world(s, m.cp_xy[i, 0], m.cp_xy[i, 1], theta, origin)
+        for j in range(m.cp_surf_lo[i], m.cp_surf_hi[i]):
+            rx = px - sx[j]
+            ry = py - sy[j]
+            along = rx * ux[j] + ry * uy[j]
+            if along < 0.0 or along > slen[j]:
+                continue
+            nx = -uy[j]
+            ny = ux[j]
+            dist = rx * nx + ry * ny
+            if dist >= 0.0:
+                continue
+            pen = -dist
+            pvx, pvy = point_velocity(s, px, py, omega, origin, ovel)
+            rvx = pvx - vv
+            rvy = pvy
+            pen_rate = -(rvx * nx + rvy * ny)
+            if m.cp_law[i] == LAW_FOOT:
+                fn = foot_contact_wright1998(pen, pen_rate, fl[0], fl[1], fl[2], fl[3], fl[4], fl[5])
+                if pen > max_pen_foot:
+                    max_pen_foot = pen
+            else:
+                fn = linear_spring_damper(pen, pen_rate, m.cp_k[i], m.cp_c[i])
+                if pen > max_pen_seat:
+                    max_pen_seat = pen
+            if fn <= 0.0:
+                continue
+            ft = smooth_coulomb_friction(fn, rvx * ux[j] + rvy * uy[j], m.mu, m.v_friction)
+            fx = fn * nx + ft * ux[j]
+            fy = fn * ny + ft * uy[j]
+            seg_f[s, 0] += fx
+            seg_f[s, 1] += fy
+            seg_mo[s] += px * fy - py * fx
+            if want_out:
+                r = m.cp_region[i]
+                out[_O_REG + 3 * r] += fx
+                out[_O_REG + 3 * r + 1] += fy
+                out[_O_REG + 3 * r + 2] += fn
+
+    # ---- belts (on the HAT) ----
+    if inp.belts_on:
+        for b in range(2):
+            rest = inp.belt_rest[b]
+            if rest <= 0.0:
+                continue
+            px, py = point_world(0, m.belt_attach[b, 0], m.belt_attach[b, 1], theta, origin)
+            ax = m.belt_anchor[b, 0] + vd - px
+            ay = m.belt_anchor[b, 1] - py
+            length = math.sqrt(ax * ax + ay * ay)
+            k = m.belt_ref_force[b] / (m.belt_strain_at_ref[b] * rest)
+            tension = belt_tension(length, rest, k)
+            if tension > 0.0:
+                fx = tension * ax / length
+                fy = tension * ay / length
+                seg_f[0, 0] += fx
+                seg_f[0, 1] += fy
+                seg_mo[0] += px * fy - py * fx
+            if want_out:
+                out[_O_BELT + b] = tension
+
+    Q = np.zeros(NQ)
+    generalized_forces_from_segment_loads(seg_f, seg_mo, origin, Q)
+
+    # ---- passive joint moments (both legs) ----
+    for leg in range(2):
+        j0 = 3 + 3 * leg
+        th, tk, ta = riener_edrich_moments(q[j0], q[j0 + 1], q[j0 + 2], m.pe_terms, m.pe_const)
+        Q[j0] += th
+        Q[j0 + 1] += tk
+        Q[j0 + 2] += ta
+        if want_out:
+            out[_O_PASS + 3 * leg] = th
+            out[_O_PASS + 3 * leg + 1] = tk
+            out[_O_PASS + 3 * leg + 2] = ta
+
+    # ---- muscles (right leg) ----
+    f_at = 0.0
+    for k in range(NMUS):
+        dx[2 * NQ + k] = 0.0
+    if inp.muscles_on:
+        for k in range(NMUS):
+            lm = m.mus_lmuscle[k]
+            for jj in range(3):
+                lm -= m.mus_ma[k, jj] * (q[3 + jj] - m.mus_qref[jj])
+            lce = x[2 * NQ + k]
+            lceopt = m.mus_lceopt[k]
+            f_see = see_force(lm - lce * lceopt - m.mus_lslack[k], m.mus_lslack[k], m.mus_umax, m.mus_k1)
+            act_fl = inp.act[k] * force_length(lce, m.mus_width[k], m.fl_gaussian)
+            v = ce_velocity(f_see, act_fl, m.vmax, m.hill_a, m.gmax, m.beta)
+            dx[2 * NQ + k] = v
+            force = f_see * m.mus_fmax[k]
+            for jj in range(3):
+                Q[3 + jj] += m.mus_ma[k, jj] * force
+            if k >= 4:
+                f_at += force
+            if want_out:
+                out[_O_MUS + k] = force
+                out[_O_VCE + k] = v
+                for jj in range(3):
+                    out[_O_MMOM + jj] += m.mus_ma[k, jj] * force
+
+    # ---- accelerations ----
+    rhs = np.empty(NQ)
+    for i in range(NQ):
+        rhs[i] = Q[i] - C[i]
+    ok = cholesky_solve_inplace(M, rhs)
+    for i in range(NQ):
+        dx[i] = qd[i]
+        dx[NQ + i] = rhs[i]
+    if not ok:
+        return STATUS_SINGULAR
+    for i in range(dx.shape[0]):
+        if not math.isfinite(dx[i]):
+            return STATUS_NONFINITE
+
+    if want_out:
+        # ankle hinge reactions: force from shank on foot, Newton's law on the foot
+        jac = np.empty((2, NQ))
+        for leg in range(2):
+            s = 3 + 3 * leg
+            point_jacobian(s, com[s, 0], com[s, 1], origin, jac)
+            acx = com_bias[s, 0]
+            acy = com_bias[s, 1]
+            for i in range(NQ):
+                acx += jac[0, i] * rhs[i]
+                acy += jac[1, i] * rhs[i]
+            hx = m.seg_mass[s] * acx - seg_f[s, 0]
+            hy = m.seg_mass[s] * acy - seg_f[s, 1]
+            out[_O_HINGE + 2 * leg] = hx
+            out[_O_HINGE + 2 * leg + 1] = hy
+            if leg == 0:
+                out[_O_RF + 3] = math.sqrt(hx * hx + hy * hy)
+                # bone-on-bone: remove the triceps surae pull, taken along the shank
+                kx = origin[2, 0] - origin[3, 0]
+                ky = origin[2, 1] - origin[3, 1]
+                kl = math.sqrt(kx * kx + ky * ky)
+                bx = hx - f_at * kx / kl
+                by = hy - f_at * ky / kl
+                out[_O_RF + 4] = math.sqrt(bx * bx + by * by)
+            else:
+                out[_O_RF + 6] = math.sqrt(hx * hx + hy * hy)
+        rfx = out[_O_REG + 0]
+        rfy = out[_O_REG + 1]
+        out[_O_RF + 0] = math.sqrt(rfx * rfx + rfy * rfy)
+        ffx = out[_O_REG + 3]
+        ffy = out[_O_REG + 4]
+        out[_O_RF + 1] = math.sqrt(ffx * ffx + ffy * ffy)
+        out[_O_RF + 2] = f_at
+        lfx = out[_O_REG + 6]
+        lfy = out[_O_REG + 7]
+        out[_O_RF + 5] = math.sqrt(lfx * lfx + lfy * lfy)
+        # heel clearance from the toepan (surface 0), signed, positive in the cabin
+        nx = -uy[0]
+        ny = ux[0]
+        for leg in range(2):
+            s = 3 + 3 * leg
+            first = -1
+            for i in range(m.cp_seg.shape[0]):
+                if m.cp_seg[i] == s:
+                    first = i
+                    break
+            hxw, hyw = point_world(s, m.cp_xy[first, 0], m.cp_xy[first, 1], theta, origin)
+            out[_O_GAP + leg] = (hxw - sx[0]) * nx + (hyw - sy[0]) * ny
+        out[_O_GAP + 2] = max_pen_foot
+        out[_O_GAP + 3] = max_pen_seat
+        out[_O_VEH] = vd
+        out[_O_VEH + 1] = vv
+        out[_O_VEH + 2] = va
+    return STATUS_OK
+
+
+@njit
+def derivative(t, x, m, inp):
+    """dx/dt as a new array (convenience for tests and scipy; the integrators use evaluate)."""
+    dx = np.empty(x.shape[0])
+    out = np.empty(1)
+    evaluate(t, x, m, inp, dx, out, False)
+    return dx
+
+
+@njit
+def outputs_along(ts, xs, m, inp):
+    """Outputs (n, NOUT) at the states xs (n, 24) and times ts (n,)."""
+    n = ts.shape[0]
+    res = np.empty((n, NOUT))
+    dx = np.empty(xs.shape[1])
+    for i in range(n):
+        evaluate(ts[i], xs[i], m, inp, dx, res[i], True)
+    return res
+
+
+@njit
+def static_residual(x, m, inp, res):
+    """Equilibrium residual at the state x with zero velocities: res[0:9] = M qdd (N, N m,
+    the unbalanced generalised forces) and res[9:15] = Fmax (F_SEE - a fL) in N,
+    i.e. the CE force imbalance at zero CE velocity. Returns the status of evaluate."""
+    xs = x.copy()
+    for i in range(NQ, 2 * NQ):
+        xs[i] = 0.0
+    dx = np.empty(NX)
+    out = np.empty(1)
+    st = evaluate(0.0, xs, m, inp, dx, out, False)
+    q = xs[0:NQ]
+    theta, omega, origin, ovel = frames(q, xs[NQ : 2 * NQ], m.joint_offset)
+    M = np.empty((NQ, NQ))
+    C = np.empty(NQ)
+    com = np.empty((NSEG, 2))
+    cb = np.empty((NSEG, 2))
+    mass_matrix_and_bias(theta, omega, origin, m.seg_mass, m.seg_inertia, m.seg_com, M, C, com, cb)
+    for i in range(NQ):
+        s = 0.0
+        for j in range(NQ):
+            s += M[i, j] * dx[NQ + j]
+        res[i] = s
+    for k in range(NMUS):
+        lm = m.mus_lmuscle[k]
+        for jj in range(3):
+            lm -= m.mus_ma[k, jj] * (q[3 + jj] - m.mus_qref[jj])
+        lce = xs[2 * NQ + k]
+        f_see = see_force(lm - lce * m.mus_lceopt[k] - m.mus_lslack[k], m.mus_lslack[k], m.mus_umax, m.mus_k1)
+        g = inp.act[k] * force_length(lce, m.mus_width[k], m.fl_gaussian)
+        res[NQ + k] = (f_see - g) * m.mus_fmax[k] if inp.muscles_on else 0.0
+    return st

@@ -1,0 +1,203 @@
+"""Planar 7-segment, 9-degree-of-freedom skeleton (topology and conventions of gait2d).
+
+Segments (index): 0 HAT (pelvis, trunk, arms, head), 1 right thigh, 2 right shank, 3 right foot,
+4 left thigh, 5 left shank, 6 left foot. Generalised coordinates q (index):
+0 x and 1 y of the hip joint (m), 2 HAT angle, 3 right hip, 4 right knee, 5 right ankle,
+6 left hip, 7 left knee, 8 left ankle (rad). All angles are counter-clockwise positive with the
+person facing +x; the HAT angle is 0 upright and positive when reclined; hip flexion +, knee
+flexion -, ankle dorsiflexion + (0 = foot perpendicular to the shank). Joint angles are
+relative to the parent segment, so a segment's absolute angle is the sum along its chain.
+
+Each segment frame has its origin at the proximal joint (HAT: the hip) and, at q = 0, x
+anterior and y up. Joints are frictionless hinges. Source: van den Bogert 2010, gait2d
+reference manual; Hardin et al. 2004 Methods (the paper used SD/FAST; this module derives the
+equations directly: for a planar chain the Jacobian column of a point P for joint j is
+z x (P - O_j), and the velocity-product acceleration of P is -sum_k omega_k^2 r_k along its chain).
+Equations of motion: M(q) qdd = Q(q, qd, t) - C(q, qd), M = sum_s m_s J_s^T J_s + I_s e_s e_s^T.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from footwell.numerics.compile import njit
+
+from footwell.model.layout import COORDINATE_NAMES, NQ  # noqa: F401 (re-exported)
+
+NSEG = 7
+SEGMENT_NAMES = ("hat", "thigh_r", "shank_r", "foot_r", "thigh_l", "shank_l", "foot_l")
+
+#: parent segment of each segment (-1: the HAT is the floating base)
+PARENT = np.array([-1, 0, 1, 2, 0, 4, 5], dtype=np.int64)
+#: generalised coordinate that rotates each segment relative to its parent
+SEG_COORD = np.array([2, 3, 4, 5, 6, 7, 8], dtype=np.int64)
+#: for each angle coordinate j (2..8), the segment whose origin is the joint centre O_j
+COORD_SEG = np.array([-1, -1, 0, 1, 2, 3, 4, 5, 6], dtype=np.int64)
+
+
+def _chain_matrix() -> np.ndarray:
+    """IN_CHAIN[s, j] = 1 if angle coordinate j rotates segment s (j on the path root..s)."""
+    m = np.zeros((NSEG, NQ), dtype=np.float64)
+    for s in range(NSEG):
+        k = s
+        while k >= 0:
+            m[s, SEG_COORD[k]] = 1.0
+            k = PARENT[k]
+    return m
+
+
+IN_CHAIN = _chain_matrix()
+
+
+@njit
+def frames(q, qd, joint_offset):
+    """Absolute angle, angular velocity, origin and origin velocity of every segment.
+
+    ``joint_offset[s]`` is the position of segment s's origin in its parent's frame.
+    Returns (theta (7,), omega (7,), origin (7,2), origin_vel (7,2)).
+    """
+    theta = np.empty(NSEG)
+    omega = np.empty(NSEG)
+    origin = np.empty((NSEG, 2))
+    vel = np.empty((NSEG, 2))
+    for s in range(NSEG):
+        p = PARENT[s]
+        j = SEG_COORD[s]
+        if p < 0:
+            theta[s] = q[j]
+            omega[s] = qd[j]
+            origin[s, 0] = q[0]
+            origin[s, 1] = q[1]
+            vel[s, 0] = qd[0]
+            vel[s, 1] = qd[1]
+        else:
+            theta[s] = theta[p] + q[j]
+            omega[s] = omega[p] + qd[j]
+            c = math.cos(theta[p])
+            sn = math.sin(theta[p])
+            rx = c * joint_offset[s, 0] - sn * joint_offset[s, 1]
+            ry = sn * joint_offset[s, 0] + c * joint_offset[s, 1]
+            origin[s, 0] = origin[p, 0] + rx
+            origin[s, 1] = origin[p, 1] + ry
+            vel[s, 0] = vel[p, 0] - omega[p] * ry
+            vel[s, 1] = vel[p, 1] + omega[p] * rx
+    return theta, omega, origin, vel
+
+
+@njit
+def point_world(s, local_x, local_y, theta, origin):
+    """World position of a point with local coordinates (local_x, local_y) on segment s."""
+    c = math.cos(theta[s])
+    sn = math.sin(theta[s])
+    return origin[s, 0] + c * local_x - sn * local_y, origin[s, 1] + sn * local_x + c * local_y
+
+
+@njit
+def point_velocity(s, px, py, omega, origin, origin_vel):
+    """World velocity of the world point (px, py) fixed to segment s."""
+    return origin_vel[s, 0] - omega[s] * (py - origin[s, 1]), origin_vel[s, 1] + omega[s] * (px - origin[s, 0])
+
+
+@njit
+def point_jacobian(s, px, py, origin, jac):
+    """Fill jac (2, 9) with d(P)/dq for the world point (px, py) fixed to segment s."""
+    for j in range(NQ):
+        jac[0, j] = 0.0
+        jac[1, j] = 0.0
+    jac[0, 0] = 1.0
+    jac[1, 1] = 1.0
+    for j in range(2, NQ):
+        if IN_CHAIN[s, j] > 0.0:
+            o = COORD_SEG[j]
+            jac[0, j] = -(py - origin[o, 1])
+            jac[1, j] = px - origin[o, 0]
+
+
+@njit
+def point_bias_acceleration(s, px, py, omega, origin):
+    """Velocity-product part of the acceleration of the world point (px, py) on segment s.
+
+    a_P = J_P qdd + b_P with b_P = -sum_k omega_k^2 r_k over the links r_k of the chain from the
+    hip to P (each link rotates rigidly with its segment).
+    """
+    w = omega[s]
+    bx = -w * w * (px - origin[s, 0])
+    by = -w * w * (py - origin[s, 1])
+    k = s
+    while PARENT[k] >= 0:
+        p = PARENT[k]
+        w = omega[p]
+        bx -= w * w * (origin[k, 0] - origin[p, 0])
+        by -= w * w * (origin[k, 1] - origin[p, 1])
+        k = p
+    return bx, by
+
+
+@njit
+def mass_matrix_and_bias(theta, omega, origin, seg_mass, seg_inertia, seg_com, M, C, com, com_bias):
+    """Fill the mass matrix M (9,9), the velocity-product forces C (9,), every segment's centre of
+    mass ``com`` (7,2) and its velocity-product acceleration ``com_bias`` (7,2)."""
+    jac = np.empty((2, NQ))
+    for i in range(NQ):
+        C[i] = 0.0
+        for j in range(NQ):
+            M[i, j] = 0.0
+    for s in range(NSEG):
+        cx, cy = point_world(s, seg_com[s, 0], seg_com[s, 1], theta, origin)
+        com[s, 0] = cx
+        com[s, 1] = cy
+        point_jacobian(s, cx, cy, origin, jac)
+        bx, by = point_bias_acceleration(s, cx, cy, omega, origin)
+        com_bias[s, 0] = bx
+        com_bias[s, 1] = by
+        m = seg_mass[s]
+        inertia = seg_inertia[s]
+        for i in range(NQ):
+            ji0 = jac[0, i]
+            ji1 = jac[1, i]
+            if ji0 == 0.0 and ji1 == 0.0:
+                continue
+            C[i] += m * (ji0 * bx + ji1 * by)
+            for j in range(i, NQ):
+                v = m * (ji0 * jac[0, j] + ji1 * jac[1, j])
+                if i >= 2 and j >= 2:
+                    v += inertia * IN_CHAIN[s, i] * IN_CHAIN[s, j]
+                M[i, j] += v
+    for i in range(NQ):
+        for j in range(i):
+            M[i, j] = M[j, i]
+
+
+@njit
+def generalized_forces_from_segment_loads(force, moment_about_origin, origin, Q):
+    """Add to Q the generalised forces of loads summed per segment.
+
+    ``force[s]`` is the total external force on segment s and ``moment_about_origin[s]`` its
+    total moment about the world origin (z). For angle coordinate j, Q_j is the moment about
+    the joint centre O_j of all loads on segments that j rotates.
+    """
+    for s in range(NSEG):
+        fx = force[s, 0]
+        fy = force[s, 1]
+        Q[0] += fx
+        Q[1] += fy
+        for j in range(2, NQ):
+            if IN_CHAIN[s, j] > 0.0:
+                o = COORD_SEG[j]
+                Q[j] += moment_about_origin[s] - (origin[o, 0] * fy - origin[o, 1] * fx)
+
+
+@njit
+def mechanical_energy(q, qd, joint_offset, seg_mass, seg_inertia, seg_com, gravity):
+    """Kinetic plus gravitational potential energy (J), zero potential at y = 0."""
+    theta, omega, origin, vel = frames(q, qd, joint_offset)
+    kinetic = 0.0
+    potential = 0.0
+    for s in range(NSEG):
+        cx, cy = point_world(s, seg_com[s, 0], seg_com[s, 1], theta, origin)
+        vx, vy = point_velocity(s, cx, cy, omega, origin, vel)
+        kinetic += 0.5 * seg_mass[s] * (vx * vx + vy * vy) + 0.5 * seg_inertia[s] * omega[s] ** 2
+        potential += seg_mass[s] * gravity * cy
+    return kinetic + potential

@@ -1,0 +1,281 @@
+"""One simulation: a model and a scenario in, a result object with status and time series out.
+
+>>> from footwell.model.model import load_model
+>>> from footwell.simulate import Scenario, simulate
+>>> model = load_model()
+>>> result = simulate(model, Scenario(activations=None, end_time_s=0.05))
+>>> result.status
+'success'
+
+Inputs (:class:`Scenario`, :class:`SolverOptions`) and results (:class:`SimulationResult`) are
+plain data and pickle cleanly, so batches can run in other processes.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field, replace
+from typing import Mapping
+
+import numpy as np
+
+from footwell import __version__
+from footwell.model.assembly import design_posture_q
+from footwell.model.layout import COORDINATE_NAMES, NMUS, NQ, NX, STATE_NAMES
+from footwell.model.schema import MUSCLE_NAMES
+from footwell.physics.skeleton_gait2d import frames, point_world
+from footwell.physics.vehicle_pulse import Pulse
+METHODS = ("dopri5", "rosenbrock23")
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    """Integrator settings. ``atol`` applies to every state component (m, rad, m/s, rad/s and
+    L_CE/L_CEopt are all of order 1 here). Outputs are sampled every ``output_interval_s``."""
+
+    method: str = "dopri5"
+    rtol: float = 1e-6
+    atol: float = 1e-8
+    max_step_s: float = 0.01
+    max_steps: int = 5_000_000
+    output_interval_s: float = 1e-4
+    jacobian_reuse: int = 10
+
+    def tightened(self, factor: float) -> "SolverOptions":
+        """The same options with both tolerances divided by ``factor``."""
+        return replace(self, rtol=self.rtol / factor, atol=self.atol / factor)
+
+
+#: physical bounds on the state beyond which a run is stopped as blown up (|x_i| <= bound)
+STATE_BOUNDS = np.array([100.0, 100.0] + [50.0] * 7 + [500.0] * 9 + [10.0] * 6)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """What to simulate.
+
+    ``activations``: activation (0-1) of each right-leg muscle by name, missing names 0;
+    ``None`` means the model has no muscles at all (the paper's NM). ``initial_state``: the
+    24 states (default: the vehicle file's design posture at rest, CE lengths at SEE slack).
+    ``pulse``: the crash pulse (None: no crash, the car stands still) starting at
+    ``impact_time_s``. Belts act only when ``belts`` is true; their rest lengths are the
+    anchor-to-attachment distances in the initial posture plus the parameter files' slack.
+    """
+
+    name: str = "scenario"
+    activations: Mapping[str, float] | None = None
+    initial_state: np.ndarray | None = None
+    pulse: Pulse | None = None
+    impact_time_s: float = 0.064
+    start_time_s: float = 0.0
+    end_time_s: float = 0.3
+    belts: bool = True
+    solver: SolverOptions = field(default_factory=SolverOptions)
+
+    def activation_vector(self) -> np.ndarray:
+        a = np.zeros(NMUS)
+        if self.activations is not None:
+            for k, name in enumerate(MUSCLE_NAMES):
+                a[k] = float(self.activations.get(name, 0.0))
+        return a
+
+
+def muscle_tendon_lengths(model, q: np.ndarray) -> np.ndarray:
+    """Muscle-tendon lengths (m) of the six muscles at the generalised coordinates q."""
+    A = model.arrays
+    return A.mus_lmuscle - ((np.asarray(q)[3:6] - A.mus_qref)[None, :] * A.mus_ma).sum(axis=1)
+
+
+def lce_at_see_slack(model, q: np.ndarray) -> np.ndarray:
+    """Normalised CE lengths at which every SEE is exactly at its slack length (MX start)."""
+    A = model.arrays
+    return (muscle_tendon_lengths(model, q) - A.mus_lslack) / A.mus_lceopt
+
+
+def design_state(model) -> np.ndarray:
+    """The vehicle file's design posture at rest, CE lengths at SEE slack."""
+    x = np.zeros(NX)
+    x[:NQ] = design_posture_q(model.params["vehicle"])
+    x[2 * NQ :] = lce_at_see_slack(model, x[:NQ])
+    return x
+
+
+def belt_rest_lengths(model, x: np.ndarray) -> np.ndarray:
+    """Rest length of lap and shoulder belt: anchor-to-attachment distance in posture x plus slack."""
+    A = model.arrays
+    theta, omega, origin, _ = frames(np.asarray(x[:NQ], float), np.zeros(NQ), A.joint_offset)
+    slack = [model.params["contact"]["belts"][b]["slack_m"] for b in ("lap", "shoulder")]
+    out = np.empty(2)
+    for b in range(2):
+        px, py = point_world(0, A.belt_attach[b, 0], A.belt_attach[b, 1], theta, origin)
+        out[b] = math.hypot(A.belt_anchor[b, 0] - px, A.belt_anchor[b, 1] - py) + slack[b]
+    return out
+
+
+def make_inputs(model, scenario: Scenario, x0: np.ndarray):
+    """The numeric :data:`~footwell.numerics.rhs.Inputs` of a scenario."""
+    from footwell.numerics.rhs import Inputs
+
+    pulse = scenario.pulse
+    if pulse is None:
+        acc = np.zeros(2)
+        dt = 1.0
+        t0 = 1e30
+        vel = np.zeros(2)
+        disp = np.zeros(2)
+    else:
+        acc = pulse.accel_m_per_s2
+        dt = pulse.dt_s
+        t0 = scenario.impact_time_s
+        vel = pulse.velocity_m_per_s()
+        disp = pulse.displacement_m()
+    return Inputs(
+        scenario.activation_vector(),
+        scenario.activations is not None,
+        bool(scenario.belts and pulse is not None),
+        belt_rest_lengths(model, x0),
+        float(t0),
+        float(dt),
+        np.ascontiguousarray(acc, float),
+        np.ascontiguousarray(vel, float),
+        np.ascontiguousarray(disp, float),
+    )
+
+
+@dataclass
+class SimulationResult:
+    """The outcome of one simulation.
+
+    ``status`` is 'success' or 'failed'; ``message`` says why it stopped. ``t`` (n,) and
+    ``x`` (n, 24) are the sampled states; ``outputs`` maps each output name (see
+    ``footwell.numerics.rhs.OUTPUT_NAMES``, units in the names) to its time series.
+    A failed run keeps its partial series up to ``failure_time_s``; ``failure_variable`` names
+    the offending state variable when one went non-finite or out of bounds.
+    """
+
+    scenario: str
+    status: str
+    message: str
+    t: np.ndarray
+    x: np.ndarray
+    outputs: dict
+    solver: dict
+    stats: dict
+    wall_s: float
+    impact_time_s: float | None = None
+    failure_time_s: float | None = None
+    failure_variable: str | None = None
+    footwell_version: str = __version__
+
+    @property
+    def success(self) -> bool:
+        return self.status == "success"
+
+    def series(self, name: str) -> np.ndarray:
+        if name in self.outputs:
+            return self.outputs[name]
+        if name in STATE_NAMES:
+            return self.x[:, STATE_NAMES.index(name)]
+        from footwell.errors import suggest
+
+        raise KeyError(f"no series {name!r}.{suggest(name, list(self.outputs) + list(STATE_NAMES))}")
+
+    def peak(self, name: str, t_from: float | None = None, t_to: float | None = None) -> tuple[float, float]:
+        """(peak value, time of peak) of a series within [t_from, t_to]."""
+        s = self.series(name)
+        mask = np.ones(self.t.shape, bool)
+        if t_from is not None:
+            mask &= self.t >= t_from - 1e-12
+        if t_to is not None:
+            mask &= self.t <= t_to + 1e-12
+        if not mask.any():
+            return float("nan"), float("nan")
+        idx = np.flatnonzero(mask)
+        i = idx[int(np.argmax(s[idx]))]
+        return float(s[i]), float(self.t[i])
+
+    def value_at(self, name: str, t: float) -> float:
+        """A series linearly interpolated at time t."""
+        return float(np.interp(t, self.t, self.series(name)))
+
+
+def simulate(model, scenario: Scenario) -> SimulationResult:
+    """Run one forward-dynamics simulation of ``scenario`` with ``model``."""
+    from footwell.numerics import integrators as integ
+    from footwell.numerics.rhs import OUTPUT_NAMES, outputs_along
+
+    opts = scenario.solver
+    if opts.method not in METHODS:
+        raise ValueError(f"unknown solver method {opts.method!r}; allowed: {', '.join(METHODS)}")
+    x0 = design_state(model) if scenario.initial_state is None else np.array(scenario.initial_state, dtype=np.float64)
+    if x0.shape != (NX,):
+        raise ValueError(f"initial_state must have {NX} values, got shape {x0.shape}")
+    inp = make_inputs(model, scenario, x0)
+    A = model.arrays
+    t0 = float(scenario.start_time_s)
+    t1 = float(scenario.end_time_s)
+    n_out = int(math.floor((t1 - t0) / opts.output_interval_s + 1e-9)) + 1
+    t_out = t0 + np.arange(n_out) * opts.output_interval_s
+    if t_out[-1] < t1 - 1e-12:
+        t_out = np.append(t_out, t1)
+    x_out = np.zeros((t_out.size, NX))
+    atol = np.full(NX, opts.atol)
+    wall = time.perf_counter()
+    if opts.method == "dopri5":
+        code, n_written, t_last, bad, nfev, nacc, nrej = integ.dopri5(
+            t0, x0, t1, t_out, A, inp, opts.rtol, atol, 0.0, opts.max_step_s, opts.max_steps, STATE_BOUNDS, x_out
+        )
+    else:
+        code, n_written, t_last, bad, nfev, nacc, nrej = integ.rosenbrock23(
+            t0, x0, t1, t_out, A, inp, opts.rtol, atol, 0.0, opts.max_step_s, opts.max_steps, STATE_BOUNDS, x_out, opts.jacobian_reuse
+        )
+    t_s = t_out[:n_written]
+    x_s = x_out[:n_written]
+    out = outputs_along(t_s, x_s, A, inp) if n_written else np.zeros((0, len(OUTPUT_NAMES)))
+    wall = time.perf_counter() - wall
+    outputs = {name: out[:, i].copy() for i, name in enumerate(OUTPUT_NAMES)}
+    _add_derived_series(model, scenario, t_s, x_s, outputs)
+    failure_var = None
+    if bad >= 0:
+        failure_var = STATE_NAMES[bad % NX]
+    message = integ.STATUS_TEXT[code]
+    if code != integ.SUCCESS:
+        message += f" at t = {t_last:.6f} s"
+        if failure_var:
+            message += f" ({failure_var} = {_last_bad_value(x_s, bad % NX)})"
+    return SimulationResult(
+        scenario=scenario.name,
+        status="success" if code == integ.SUCCESS else "failed",
+        message=message,
+        t=t_s,
+        x=x_s,
+        outputs=outputs,
+        solver={"method": opts.method, "rtol": opts.rtol, "atol": opts.atol, "max_step_s": opts.max_step_s, "output_interval_s": opts.output_interval_s},
+        stats={"nfev": int(nfev), "n_accepted": int(nacc), "n_rejected": int(nrej), "code": int(code)},
+        wall_s=wall,
+        impact_time_s=scenario.impact_time_s if scenario.pulse is not None else None,
+        failure_time_s=None if code == integ.SUCCESS else float(t_last),
+        failure_variable=failure_var,
+    )
+
+
+def _last_bad_value(x_s: np.ndarray, i: int) -> str:
+    return f"{x_s[-1, i]:.4g}" if x_s.shape[0] else "unknown"
+
+
+def _add_derived_series(model, scenario, t, x, outputs) -> None:
+    """Joint angles in degrees and the HAT centre of mass's forward travel relative to the car."""
+    for j, name in enumerate(COORDINATE_NAMES[2:], start=2):
+        outputs[f"angle_{name}_deg"] = np.degrees(x[:, j]) if x.size else np.zeros(0)
+    if not x.size:
+        outputs["trunk_forward_m"] = np.zeros(0)
+        return
+    A = model.arrays
+    hx = np.empty(t.size)
+    for i in range(t.size):
+        theta, _, origin, _ = frames(x[i, :NQ], np.zeros(NQ), A.joint_offset)
+        hx[i], _ = point_world(0, A.seg_com[0, 0], A.seg_com[0, 1], theta, origin)
+    rel = hx - outputs["vehicle_x_m"]
+    t_ref = scenario.impact_time_s if scenario.pulse is not None else t[0]
+    outputs["trunk_forward_m"] = rel - float(np.interp(t_ref, t, rel))
