@@ -1,0 +1,113 @@
+"""With every dissipative and driving element off, the total mechanical energy is conserved."""
+
+import math
+
+import numpy as np
+import pytest
+
+from footwell.model.assembly import LAW_FOOT
+from footwell.numerics.integrators import SUCCESS, dopri5
+from footwell.physics.skeleton_gait2d import frames, mechanical_energy, point_world
+from footwell.simulate import design_state, make_inputs, Scenario
+
+
+R2D = 180.0 / math.pi
+SIGMA = (1.0, -1.0, -1.0)  # model angle -> Riener-Edrich angle, and moment -> model torque
+
+
+def conservative_arrays(A):
+    """The model's arrays with friction and contact damping off, and the passive joint moments
+    decoupled (each term keeps only its own joint's angle), which makes them conservative."""
+    fl = A.foot_law.copy()
+    fl[2] = 0.0  # foot damping c
+    terms = A.pe_terms.copy()
+    for row in terms:
+        own = 3 + int(row[0])
+        for col in (3, 4, 5):
+            if col != own:
+                row[col] = 0.0
+    # surfaces extended far beyond their ends: a penetrating point that slides past the end of a
+    # finite segment loses its force at once, which is not conservative
+    surf = A.surfaces.copy()
+    for j in range(surf.shape[0]):
+        a = surf[j, :2].copy()
+        b = surf[j, 2:].copy()
+        u = (b - a) / np.linalg.norm(b - a)
+        surf[j, :2] = a - 50.0 * u
+        surf[j, 2:] = b + 50.0 * u
+    return A._replace(mu=0.0, cp_c=np.zeros_like(A.cp_c), foot_law=fl, pe_terms=terms, surfaces=surf)
+
+
+def joint_potential(A, q):
+    """V = -integral of the decoupled passive torques from 0 to q, both legs."""
+    e = 0.0
+    for leg in range(2):
+        for k in range(3):
+            qk = q[3 + 3 * leg + k]
+            sg = SIGMA[k]
+            e -= sg * A.pe_const[k] * qk
+            for row in A.pe_terms:
+                if int(row[0]) != k:
+                    continue
+                c = row[3 + k] * sg * R2D
+                if c == 0.0:
+                    e -= sg * row[1] * math.exp(row[2]) * qk
+                else:
+                    e -= sg * row[1] * (math.exp(row[2] + c * qk) - math.exp(row[2])) / c
+    return e
+
+
+def contact_potential(A, x):
+    """Elastic energy stored in penetrating contact points: a p^(b+1)/(b+1) or k p^2/2."""
+    theta, _, origin, _ = frames(x[:9], np.zeros(9), A.joint_offset)
+    e = 0.0
+    for i in range(A.cp_seg.shape[0]):
+        px, py = point_world(A.cp_seg[i], A.cp_xy[i, 0], A.cp_xy[i, 1], theta, origin)
+        for j in range(A.cp_surf_lo[i], A.cp_surf_hi[i]):
+            x0, y0, x1, y1 = A.surfaces[j]
+            L = math.hypot(x1 - x0, y1 - y0)
+            ux, uy = (x1 - x0) / L, (y1 - y0) / L
+            along = (px - x0) * ux + (py - y0) * uy
+            dist = -(px - x0) * uy + (py - y0) * ux
+            if 0.0 <= along <= L and dist < 0.0:
+                p = -dist
+                if A.cp_law[i] == LAW_FOOT:
+                    a, b = A.foot_law[0], A.foot_law[1]
+                    e += a * p ** (b + 1) / (b + 1)
+                else:
+                    e += 0.5 * A.cp_k[i] * p * p
+    return e
+
+
+def potential_energy(A, x):
+    grav = mechanical_energy(x[:9], np.zeros(9), A.joint_offset, A.seg_mass, A.seg_inertia, A.seg_com, A.gravity)
+    return grav + contact_potential(A, x) + joint_potential(A, x[:9])
+
+
+def total_energy(A, x):
+    kinetic = mechanical_energy(x[:9], x[9:18], A.joint_offset, A.seg_mass, A.seg_inertia, A.seg_com, 0.0)
+    return kinetic + potential_energy(A, x)
+
+
+@pytest.mark.parametrize("case", ["free_flight", "elastic_contacts"])
+def test_energy_is_conserved_over_one_second(model, case):
+    A = conservative_arrays(model.arrays)
+    x0 = design_state(model)
+    if case == "free_flight":
+        x0[1] += 2.0  # far above every surface
+        x0[9:18] = [0.3, 4.9, 2.0, -3.0, 4.0, 5.0, 1.0, -2.0, 3.0]  # rises and falls back in 1 s
+    else:
+        x0[1] += 0.03  # dropped onto the seat, feet onto the floor and toepan
+    inp = make_inputs(model, Scenario(activations=None, initial_state=x0), x0)
+    t_out = np.linspace(0.0, 1.0, 201)
+    x_out = np.zeros((201, 24))
+    bounds = np.full(24, 1e6)
+    res = dopri5(0.0, x0, 1.0, t_out, A, inp, 1e-11, np.full(24, 1e-13), 0.0, 1e-3, 10**8, bounds, x_out)
+    assert res[0] == SUCCESS and res[1] == 201
+    E = np.array([total_energy(A, x) for x in x_out])
+    kinetic = np.array([total_energy(A, x) - potential_energy(A, x) for x in x_out])
+    scale = max(kinetic.max(), 1.0)  # energy exchanged between kinetic and potential forms
+    drift = np.max(np.abs(E - E[0])) / scale
+    print(f"\n{case}: max kinetic {kinetic.max():.2f} J, relative energy drift {drift:.2e}")
+    assert kinetic.max() > 1.0  # something happened
+    assert drift < 1e-6

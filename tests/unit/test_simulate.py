@@ -1,0 +1,95 @@
+"""The simulation function: result objects, pickling, forces relative to the moving interior,
+the ankle joint force, and agreement of the compiled integrators with scipy."""
+
+import pickle
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from footwell.numerics.rhs import NOUT, OUT, derivative, evaluate
+from footwell.physics.vehicle_pulse import analytic_pulse
+from footwell.simulate import Scenario, SolverOptions, design_state, make_inputs, simulate
+
+PULSE = analytic_pulse("half_sine", 0.1, delta_v_m_per_s=35 / 3.6)
+
+
+def test_result_object_and_pickling(model):
+    sc = Scenario(name="short", activations={"vasti": 0.2}, pulse=PULSE, impact_time_s=0.01, end_time_s=0.05)
+    r = simulate(model, sc)
+    assert r.status == "success" and r.success and r.message == "success"
+    assert r.t[0] == 0.0 and r.t[-1] == pytest.approx(0.05) and r.x.shape == (r.t.size, 24)
+    for name in ("F_RF_N", "F_AT_N", "F_AJ_N", "F_lap_belt_N", "F_vasti_N", "trunk_forward_m", "angle_knee_r_deg"):
+        assert r.series(name).shape == r.t.shape
+    with pytest.raises(KeyError, match="Did you mean"):
+        r.series("F_RF")
+    r2 = pickle.loads(pickle.dumps(r))
+    assert np.array_equal(r2.x, r.x) and r2.outputs.keys() == r.outputs.keys()
+    sc2 = pickle.loads(pickle.dumps(sc))
+    assert sc2.pulse.delta_v_m_per_s == pytest.approx(PULSE.delta_v_m_per_s)
+
+
+def test_contact_forces_follow_the_moving_interior(model):
+    """Moving body and interior together by the same displacement and velocity changes nothing."""
+    A = model.arrays
+    x = design_state(model)
+    x[9:18] = 0.0
+    sc = Scenario(activations={"vasti": 0.2, "gastrocnemius": 0.2}, initial_state=x, pulse=PULSE, impact_time_s=0.0)
+    inp = make_inputs(model, sc, x)
+    dx0, out0 = np.zeros(24), np.zeros(NOUT)
+    evaluate(-1.0, x, A, inp, dx0, out0, True)  # before the impact: interior at rest
+    t = 0.05
+    out1, dx1 = np.zeros(NOUT), np.zeros(24)
+    evaluate(t, x, A, inp, dx1, out1, True)
+    d, v = out1[OUT["vehicle_x_m"]], out1[OUT["vehicle_vx_m_per_s"]]
+    assert d < -0.05 and v < -3.0
+    y = x.copy()
+    y[0] += d
+    y[9] += v
+    dx2, out2 = np.zeros(24), np.zeros(NOUT)
+    evaluate(t, y, A, inp, dx2, out2, True)
+    for name in ("rearfoot_l_Fx_N", "forefoot_r_Fn_N", "seat_pan_r_Fy_N", "seat_back_Fn_N", "F_AJ_N"):
+        assert out2[OUT[name]] == pytest.approx(out0[OUT[name]], rel=1e-9, abs=1e-9)
+    # the accelerations are the same too (Galilean invariance of the contacts)
+    np.testing.assert_allclose(dx2[9:18], dx0[9:18], rtol=1e-8, atol=1e-8)
+
+
+def test_ankle_joint_force_in_static_equilibrium(model):
+    """After settling into static braking, F_AJ equals |external load on the foot + foot weight|."""
+    act = {"glutei": 0.21, "vasti": 0.08, "gastrocnemius": 0.34, "soleus": 0.1}
+    sc = Scenario(activations=act, end_time_s=3.0, solver=SolverOptions(output_interval_s=0.01))
+    r = simulate(model, sc)
+    assert r.success
+    qdd = derivative(3.0, r.x[-1], model.arrays, make_inputs(model, sc, r.x[0]))[9:18]
+    assert np.abs(qdd).max() < 0.05  # static: accelerations negligible against g
+    o = {k: r.outputs[k][-1] for k in r.outputs}
+    m_foot = model.arrays.seg_mass[3]
+    fx = o["rearfoot_r_Fx_N"] + o["forefoot_r_Fx_N"]
+    fy = o["rearfoot_r_Fy_N"] + o["forefoot_r_Fy_N"] - m_foot * 9.81
+    assert np.hypot(fx, fy) > 100.0  # the braking right foot carries load
+    assert o["F_AJ_N"] == pytest.approx(np.hypot(fx, fy), rel=0.01)
+    # the hinge force is what the shank applies: it balances external load and weight
+    assert o["F_ankle_hinge_r_x_N"] == pytest.approx(-fx, abs=0.01 * np.hypot(fx, fy))
+    assert o["F_ankle_hinge_r_y_N"] == pytest.approx(-fy, abs=0.01 * np.hypot(fx, fy))
+    # the bone-on-bone force adds the Achilles tendon pull to the hinge force
+    assert o["F_AJC_N"] > o["F_AJ_N"] and o["F_AJC_N"] <= o["F_AJ_N"] + o["F_AT_N"] + 1e-9
+
+
+@pytest.mark.parametrize("method", ["dopri5", "rosenbrock23"])
+def test_compiled_integrators_agree_with_scipy(model, method):
+    x0 = design_state(model)
+    sc = Scenario(activations={"vasti": 0.2, "gastrocnemius": 0.25}, initial_state=x0, pulse=PULSE, impact_time_s=0.02, end_time_s=0.12,
+                  solver=SolverOptions(method=method, rtol=1e-9, atol=1e-11, output_interval_s=1e-3))
+    r = simulate(model, sc)
+    assert r.success
+    inp = make_inputs(model, sc, x0)
+    A = model.arrays
+    ref = solve_ivp(lambda t, y: derivative(t, y, A, inp), (0.0, 0.12), x0, method="Radau", t_eval=r.t, rtol=1e-10, atol=1e-12)
+    assert ref.success
+    np.testing.assert_allclose(r.x[:, :9], ref.y.T[:, :9], atol=2e-6)
+    np.testing.assert_allclose(r.x[:, 9:18], ref.y.T[:, 9:18], atol=2e-4)
+
+
+def test_bad_solver_method(model):
+    with pytest.raises(ValueError, match="unknown solver method"):
+        simulate(model, Scenario(solver=SolverOptions(method="euler")))
