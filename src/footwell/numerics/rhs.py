@@ -34,11 +34,13 @@ from footwell.physics.skeleton_gait2d import (
     NQ,
     NSEG,
     frames,
+    frames_cs,
     generalized_forces_from_segment_loads,
     mass_matrix_and_bias,
+    mass_matrix_and_bias_cs,
     point_jacobian,
     point_velocity,
-    point_world,
+    point_world_cs,
 )
 from footwell.physics.vehicle_pulse import vehicle_motion
 
@@ -46,8 +48,10 @@ from footwell.physics.vehicle_pulse import vehicle_motion
 #: numeric inputs of one simulation (activations, switches, belt rest lengths, vehicle motion)
 Inputs = namedtuple(
     "Inputs",
-    ["act", "muscles_on", "belts_on", "belt_rest", "pulse_t0", "pulse_dt", "pulse_a", "pulse_v", "pulse_d"],
+    ["act", "muscles_on", "belts_on", "belt_rest", "pulse_t0", "pulse_dt", "pulse_a", "pulse_v", "pulse_d", "relax_damping"],
 )
+"""``relax_damping`` (1/s) adds the numerical force -zeta M qd that the static-equilibrium solver
+uses to relax the model to rest; it is 0 in every physical simulation."""
 
 # ----- output layout -----
 _names: list[str] = []
@@ -91,12 +95,12 @@ def evaluate(t, x, m, inp, dx, out, want_out):
     """
     q = x[0:NQ]
     qd = x[NQ : 2 * NQ]
-    theta, omega, origin, ovel = frames(q, qd, m.joint_offset)
+    theta, omega, origin, ovel, cs, sn = frames_cs(q, qd, m.joint_offset)
     M = np.empty((NQ, NQ))
     C = np.empty(NQ)
     com = np.empty((NSEG, 2))
     com_bias = np.empty((NSEG, 2))
-    mass_matrix_and_bias(theta, omega, origin, m.seg_mass, m.seg_inertia, m.seg_com, M, C, com, com_bias)
+    mass_matrix_and_bias_cs(cs, sn, omega, origin, m.seg_mass, m.seg_inertia, m.seg_com, M, C, com, com_bias)
 
     seg_f = np.zeros((NSEG, 2))
     seg_mo = np.zeros(NSEG)
@@ -136,7 +140,7 @@ def evaluate(t, x, m, inp, dx, out, want_out):
     max_pen_seat = 0.0
     for i in range(m.cp_seg.shape[0]):
         s = m.cp_seg[i]
-        px, py = point_world(s, m.cp_xy[i, 0], m.cp_xy[i, 1], theta, origin)
+        px, py = point_world_cs(s, m.cp_xy[i, 0], m.cp_xy[i, 1], cs, sn, origin)
         for j in range(m.cp_surf_lo[i], m.cp_surf_hi[i]):
             rx = px - sx[j]
             ry = py - sy[j]
@@ -181,7 +185,7 @@ def evaluate(t, x, m, inp, dx, out, want_out):
             rest = inp.belt_rest[b]
             if rest <= 0.0:
                 continue
-            px, py = point_world(0, m.belt_attach[b, 0], m.belt_attach[b, 1], theta, origin)
+            px, py = point_world_cs(0, m.belt_attach[b, 0], m.belt_attach[b, 1], cs, sn, origin)
             ax = m.belt_anchor[b, 0] + vd - px
             ay = m.belt_anchor[b, 1] - py
             length = math.sqrt(ax * ax + ay * ay)
@@ -241,6 +245,12 @@ def evaluate(t, x, m, inp, dx, out, want_out):
     rhs = np.empty(NQ)
     for i in range(NQ):
         rhs[i] = Q[i] - C[i]
+    if inp.relax_damping > 0.0:
+        for i in range(NQ):
+            s = 0.0
+            for j in range(NQ):
+                s += M[i, j] * qd[j]
+            rhs[i] -= inp.relax_damping * s
     ok = cholesky_solve_inplace(M, rhs)
     for i in range(NQ):
         dx[i] = qd[i]
@@ -297,7 +307,7 @@ def evaluate(t, x, m, inp, dx, out, want_out):
                 if m.cp_seg[i] == s:
                     first = i
                     break
-            hxw, hyw = point_world(s, m.cp_xy[first, 0], m.cp_xy[first, 1], theta, origin)
+            hxw, hyw = point_world_cs(s, m.cp_xy[first, 0], m.cp_xy[first, 1], cs, sn, origin)
             out[_O_GAP + leg] = (hxw - sx[0]) * nx + (hyw - sy[0]) * ny
         out[_O_GAP + 2] = max_pen_foot
         out[_O_GAP + 3] = max_pen_seat

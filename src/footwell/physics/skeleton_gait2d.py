@@ -58,10 +58,19 @@ def frames(q, qd, joint_offset):
     ``joint_offset[s]`` is the position of segment s's origin in its parent's frame.
     Returns (theta (7,), omega (7,), origin (7,2), origin_vel (7,2)).
     """
+    theta, omega, origin, vel, _, _ = frames_cs(q, qd, joint_offset)
+    return theta, omega, origin, vel
+
+
+@njit
+def frames_cs(q, qd, joint_offset):
+    """:func:`frames` plus the cos and sin of every segment angle (computed once)."""
     theta = np.empty(NSEG)
     omega = np.empty(NSEG)
     origin = np.empty((NSEG, 2))
     vel = np.empty((NSEG, 2))
+    c = np.empty(NSEG)
+    sn = np.empty(NSEG)
     for s in range(NSEG):
         p = PARENT[s]
         j = SEG_COORD[s]
@@ -75,15 +84,15 @@ def frames(q, qd, joint_offset):
         else:
             theta[s] = theta[p] + q[j]
             omega[s] = omega[p] + qd[j]
-            c = math.cos(theta[p])
-            sn = math.sin(theta[p])
-            rx = c * joint_offset[s, 0] - sn * joint_offset[s, 1]
-            ry = sn * joint_offset[s, 0] + c * joint_offset[s, 1]
+            rx = c[p] * joint_offset[s, 0] - sn[p] * joint_offset[s, 1]
+            ry = sn[p] * joint_offset[s, 0] + c[p] * joint_offset[s, 1]
             origin[s, 0] = origin[p, 0] + rx
             origin[s, 1] = origin[p, 1] + ry
             vel[s, 0] = vel[p, 0] - omega[p] * ry
             vel[s, 1] = vel[p, 1] + omega[p] * rx
-    return theta, omega, origin, vel
+        c[s] = math.cos(theta[s])
+        sn[s] = math.sin(theta[s])
+    return theta, omega, origin, vel, c, sn
 
 
 @njit
@@ -92,6 +101,12 @@ def point_world(s, local_x, local_y, theta, origin):
     c = math.cos(theta[s])
     sn = math.sin(theta[s])
     return origin[s, 0] + c * local_x - sn * local_y, origin[s, 1] + sn * local_x + c * local_y
+
+
+@njit
+def point_world_cs(s, local_x, local_y, c, sn, origin):
+    """:func:`point_world` with precomputed cos and sin of the segment angles."""
+    return origin[s, 0] + c[s] * local_x - sn[s] * local_y, origin[s, 1] + sn[s] * local_x + c[s] * local_y
 
 
 @njit
@@ -139,13 +154,24 @@ def point_bias_acceleration(s, px, py, omega, origin):
 def mass_matrix_and_bias(theta, omega, origin, seg_mass, seg_inertia, seg_com, M, C, com, com_bias):
     """Fill the mass matrix M (9,9), the velocity-product forces C (9,), every segment's centre of
     mass ``com`` (7,2) and its velocity-product acceleration ``com_bias`` (7,2)."""
+    c = np.empty(NSEG)
+    sn = np.empty(NSEG)
+    for s in range(NSEG):
+        c[s] = math.cos(theta[s])
+        sn[s] = math.sin(theta[s])
+    mass_matrix_and_bias_cs(c, sn, omega, origin, seg_mass, seg_inertia, seg_com, M, C, com, com_bias)
+
+
+@njit
+def mass_matrix_and_bias_cs(c, sn, omega, origin, seg_mass, seg_inertia, seg_com, M, C, com, com_bias):
+    """:func:`mass_matrix_and_bias` with precomputed cos and sin of the segment angles."""
     jac = np.empty((2, NQ))
     for i in range(NQ):
         C[i] = 0.0
         for j in range(NQ):
             M[i, j] = 0.0
     for s in range(NSEG):
-        cx, cy = point_world(s, seg_com[s, 0], seg_com[s, 1], theta, origin)
+        cx, cy = point_world_cs(s, seg_com[s, 0], seg_com[s, 1], c, sn, origin)
         com[s, 0] = cx
         com[s, 1] = cy
         point_jacobian(s, cx, cy, origin, jac)

@@ -1,0 +1,144 @@
+"""Figures: the model in the vehicle interior (stick figure) and time histories.
+
+All plotting uses matplotlib's non-interactive Agg backend, so it works on machines with no
+screen. Every function draws from the model's parameter arrays and a state vector; nothing
+is drawn from hand-entered coordinates.
+"""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.patches import Circle  # noqa: E402
+
+from footwell.physics.skeleton_gait2d import frames, point_world  # noqa: E402
+
+SURFACE_COLOR = "0.45"
+BODY_COLOR = "0.25"
+RIGHT_COLOR = "0.35"
+LEFT_COLOR = "0.65"
+MUSCLE_COLOR = "tab:red"
+
+
+def _segment_points(A, x):
+    q = np.asarray(x[:9], float)
+    theta, _, origin, _ = frames(q, np.zeros(9), A.joint_offset)
+
+    def P(s, lx, ly):
+        return np.array(point_world(s, lx, ly, theta, origin))
+
+    return theta, origin, P
+
+
+def draw_driver(ax, model, x, vehicle_dx: float = 0.0, *, show_points: bool = True, show_muscles: bool = True,
+                show_belts: bool = True, body_color: str | None = None, label: str | None = None, alpha: float = 1.0):
+    """Draw the interior (displaced by ``vehicle_dx``) and the driver in state ``x``."""
+    A = model.arrays
+    theta, origin, P = _segment_points(A, x)
+    for s in A.surfaces:
+        ax.plot([s[0] + vehicle_dx, s[2] + vehicle_dx], [s[1], s[3]], "-", color=SURFACE_COLOR, lw=4, solid_capstyle="round", alpha=alpha, zorder=1)
+    body = model.params["body"]
+    height = body["body"]["height_m"]
+    hat_len = body["segments"]["hat"]["length_fraction"] * height
+    shoulder = P(0, 0.0, hat_len)
+    head_r = body["outline"]["head_radius_fraction"] * height
+    head_c = P(0, 0.06, hat_len + head_r * 1.2)  # neck flexed forward, as when seated
+    c = body_color or BODY_COLOR
+    # torso outline: back and front surfaces of the HAT
+    depth = body["outline"]["torso_depth_m"]
+    back = np.array([P(0, -0.45 * depth, y) for y in (0.0, hat_len)])
+    front = np.array([P(0, 0.55 * depth, y) for y in (0.05, hat_len * 0.95)])
+    ax.fill(np.r_[back[:, 0], front[::-1, 0]], np.r_[back[:, 1], front[::-1, 1]], color=c, alpha=0.12 * alpha, lw=0, zorder=2)
+    ax.plot([origin[0, 0], shoulder[0]], [origin[0, 1], shoulder[1]], color=c, lw=3, alpha=alpha, zorder=4, label=label)
+    ax.add_patch(Circle(head_c, head_r, fill=False, color=c, lw=2, alpha=alpha, zorder=4))
+    foot_idx = np.flatnonzero(A.cp_seg == 3)
+    hx, hy = A.cp_xy[foot_idx[0]]
+    tx, ty = A.cp_xy[foot_idx[-1]]
+    for leg, col in ((1, body_color or LEFT_COLOR), (0, body_color or RIGHT_COLOR)):
+        b = 1 + 3 * leg
+        pts = np.array([origin[b], origin[b + 1], origin[b + 2], P(b + 2, hx, hy), P(b + 2, tx, ty), origin[b + 2]])
+        ax.plot(pts[:, 0], pts[:, 1], color=col, lw=3 if leg == 0 else 2.2, alpha=alpha, zorder=5 if leg == 0 else 3, solid_joinstyle="round")
+    if show_muscles:
+        _draw_muscles(ax, A, P, origin, alpha)
+    if show_belts:
+        for b in range(2):
+            att = P(0, *A.belt_attach[b])
+            anc = A.belt_anchor[b] + np.array([vehicle_dx, 0.0])
+            ax.plot([anc[0], att[0]], [anc[1], att[1]], "--", color="tab:blue", lw=1.2, alpha=alpha, zorder=3)
+            ax.plot(*anc, "s", color="tab:blue", ms=4, alpha=alpha, zorder=3)
+    if show_points:
+        pts = np.array([P(A.cp_seg[i], *A.cp_xy[i]) for i in range(A.cp_seg.shape[0])])
+        rear = np.isin(A.cp_region, (0, 2))
+        ax.plot(pts[~rear, 0], pts[~rear, 1], ".", color="k", ms=2.5, alpha=alpha, zorder=6)
+        ax.plot(pts[rear, 0], pts[rear, 1], ".", color="tab:orange", ms=3.5, alpha=alpha, zorder=6)
+    ax.set_aspect("equal")
+
+
+def _draw_muscles(ax, A, P, origin, alpha):
+    """Schematic muscle lines on the right leg (constant moment arms; drawn for orientation only)."""
+    lt = -A.joint_offset[2, 1]
+    ls = -A.joint_offset[3, 1]
+    lines = [
+        (P(0, -0.07, 0.10), P(1, -0.05, -0.10)),  # glutei
+        (P(0, -0.06, -0.03), P(2, -0.035, -0.06)),  # hamstrings
+        (P(0, 0.05, 0.02), P(2, 0.04, -0.05)),  # rectus femoris
+        (P(1, 0.05, -0.30 * lt), P(2, 0.04, -0.04)),  # vasti
+        (P(1, -0.04, -0.95 * lt), P(3, -0.055, -0.03)),  # gastrocnemius
+        (P(2, -0.03, -0.35 * ls), P(3, -0.055, -0.02)),  # soleus
+    ]
+    for a, b in lines:
+        ax.plot([a[0], b[0]], [a[1], b[1]], "-", color=MUSCLE_COLOR, lw=1.3, alpha=0.8 * alpha, zorder=6)
+
+
+def model_figure(model, x, path, title: str | None = None, annotate: dict | None = None):
+    """Save a PNG of the driver in the interior at state x."""
+    fig, ax = plt.subplots(figsize=(8.5, 6.2))
+    draw_driver(ax, model, x)
+    ax.set_xlim(-0.55, 1.45)
+    ax.set_ylim(-0.45, 1.0)
+    ax.set_xlabel("x, forward in the vehicle (m)")
+    ax.set_ylabel("y, up (m)")
+    ax.grid(alpha=0.25)
+    if title:
+        ax.set_title(title, fontsize=10)
+    A = model.arrays
+    names = ("toepan", "floorpan", "seat pan", "seat back")
+    for s, n in zip(A.surfaces, names):
+        mx, my = 0.5 * (s[0] + s[2]), 0.5 * (s[1] + s[3])
+        ax.annotate(n, (mx, my), textcoords="offset points", xytext=(6, -12), fontsize=8, color=SURFACE_COLOR)
+    if annotate:
+        txt = "\n".join(f"{k}: {v}" for k, v in annotate.items())
+        ax.text(0.99, 0.99, txt, transform=ax.transAxes, ha="right", va="top", fontsize=8, family="monospace",
+                bbox=dict(boxstyle="round", fc="white", ec="0.8"))
+    ax.plot([], [], "-", color=MUSCLE_COLOR, label="muscles (schematic)")
+    ax.plot([], [], "--", color="tab:blue", label="lap and shoulder belt")
+    ax.plot([], [], ".", color="tab:orange", label="rearfoot contact points")
+    ax.plot([], [], ".", color="k", label="other contact points")
+    ax.legend(loc="lower left", fontsize=8, framealpha=0.9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path
+
+
+def joint_angles_deg(x) -> dict:
+    q = np.degrees(np.asarray(x[2:9], float))
+    names = ("hat recline", "right hip flexion", "right knee", "right ankle", "left hip flexion", "left knee", "left ankle")
+    return {n: round(float(v), 1) for n, v in zip(names, q)}
+
+
+def included_angles_deg(x) -> dict:
+    """Trunk-thigh, knee and foot-shank included angles (as driving-posture studies report them)."""
+    q = np.degrees(np.asarray(x[2:9], float))
+    return {
+        "trunk-thigh (right)": round(180.0 - q[1], 1),
+        "knee (right)": round(180.0 + q[2], 1),
+        "foot-shank (right)": round(90.0 - q[3], 1),
+        "torso recline from vertical": round(q[0], 1),
+    }
+
+
+__all__ = ["draw_driver", "model_figure", "joint_angles_deg", "included_angles_deg"]

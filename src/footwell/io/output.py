@@ -1,0 +1,79 @@
+"""Writing results without losing anything: atomic files, no silent overwrites.
+
+Every output is written to a temporary file in the target directory and then renamed into
+place (``os.replace`` is atomic on POSIX), so an interrupted run never leaves a half-written
+file. A run refuses to write into a directory that holds an earlier run's outputs unless the
+caller asks to overwrite.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Callable
+
+from footwell.errors import FootwellInputError, Problem
+
+MARKER = "RUN_INCOMPLETE"
+
+
+def atomic_write(path: Path | str, write: Callable[[Path], None]) -> Path:
+    """Call ``write(tmp_path)`` and rename the temporary file to ``path``."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    tmp_path = Path(tmp)
+    try:
+        write(tmp_path)
+        os.replace(tmp_path, path)
+    finally:
+        if tmp_path.exists():
+            tmp_path.unlink()
+    return path
+
+
+def write_text(path: Path | str, text: str) -> Path:
+    return atomic_write(path, lambda p: p.write_text(text, encoding="utf-8"))
+
+
+def write_json(path: Path | str, data) -> Path:
+    return write_text(path, json.dumps(data, indent=2, sort_keys=False, allow_nan=False) + "\n")
+
+
+def save_figure(fig, path: Path | str, dpi: int = 130) -> Path:
+    suffix = Path(path).suffix.lstrip(".") or "png"
+    return atomic_write(path, lambda p: fig.savefig(p, dpi=dpi, format=suffix))
+
+
+def check_writable(path: Path | str, overwrite: bool, option: str = "--out") -> Path:
+    """Refuse an existing file, or a directory with earlier outputs, unless ``overwrite``."""
+    path = Path(path)
+    if path.exists() and not overwrite:
+        if path.is_dir() and not any(path.iterdir()):
+            return path
+        what = "directory holds earlier outputs" if path.is_dir() else "file exists"
+        raise FootwellInputError([Problem(f"option {option}", f"{path}: {what}; choose another path or pass --overwrite")])
+    return path
+
+
+class RunDirectory:
+    """An output directory for one run: marked incomplete until :meth:`complete` is called."""
+
+    def __init__(self, path: Path | str, overwrite: bool = False):
+        self.path = check_writable(path, overwrite)
+        self.path.mkdir(parents=True, exist_ok=True)
+        write_text(self.path / MARKER, "This run did not finish; the files here are partial.\n")
+
+    def file(self, name: str) -> Path:
+        return self.path / name
+
+    def complete(self) -> None:
+        marker = self.path / MARKER
+        if marker.exists():
+            marker.unlink()
+
+    def mark_failed(self, reason: str) -> None:
+        write_text(self.path / MARKER, f"This run did not finish: {reason}\nThe files here are partial.\n")

@@ -1,0 +1,78 @@
+"""A readable summary of a loaded model (what `footwell model` prints)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from footwell.model.assembly import SURFACES, segment_properties
+from footwell.model.schema import MUSCLE_NAMES
+
+
+def model_summary(model) -> str:
+    p = model.params
+    A = model.arrays
+    seg = segment_properties(p["body"])
+    lines = []
+    b = p["body"]["body"]
+    lines.append(f"footwell model: {b['mass_kg']} kg, {b['height_m']} m driver; 7 segments, 9 degrees of freedom, 24 states")
+    lines.append("")
+    lines.append("Segments            mass kg   length m   CoM (local x, y) m       inertia kg m2")
+    for name in ("hat", "thigh", "shank", "foot"):
+        s = seg[name]
+        cx, cy = s["com_xy_m"]
+        n = "HAT" if name == "hat" else f"{name} (x2)"
+        lines.append(f"  {n:16s} {s['mass_kg']:8.3f} {s['length_m']:10.4f}   ({cx:+.4f}, {cy:+.4f})      {s['inertia_kg_m2']:.4f}")
+    lines.append(f"  total mass {A.seg_mass.sum():.3f} kg; gravity {A.gravity} m/s2")
+    lines.append("")
+    lines.append("Muscles (right leg)  Fmax N  LCEopt m  Lslack m  width  Lmuscle m   MA hip/knee/ankle m")
+    for k, name in enumerate(MUSCLE_NAMES):
+        ma = A.mus_ma[k]
+        lines.append(
+            f"  {name:16s} {A.mus_fmax[k]:8.0f} {A.mus_lceopt[k]:9.3f} {A.mus_lslack[k]:9.3f} {A.mus_width[k]:6.3f} {A.mus_lmuscle[k]:9.3f}"
+            f"   {ma[0]:+.3f} {ma[1]:+.3f} {ma[2]:+.3f}"
+        )
+    lines.append(
+        f"  force-velocity: A = {A.hill_a}, Vmax = {A.vmax} LCEopt/s, gmax = {A.gmax}; SEE strain {A.mus_umax} at Fmax; "
+        f"force-length {'Gaussian' if A.fl_gaussian else 'quadratic'}"
+    )
+    lines.append("")
+    fl = A.foot_law
+    n_foot = int(np.sum(A.cp_seg == 3))
+    n_rear = int(np.sum(A.cp_region == 0))
+    n_thigh = int(np.sum(A.cp_seg == 1))
+    lines.append(f"Contacts: {n_foot} points per foot ({n_rear} rearfoot), {n_thigh} per thigh, {int(np.sum(A.cp_seg == 0))} on the back")
+    lines.append(f"  foot law F = {fl[0]:g} p^{fl[1]:g} + {fl[2]:g} p^{fl[3]:g} pdot^{fl[4]:g} (regularised below {fl[5]:g} m/s)")
+    lines.append(f"  seat pan k = {A.cp_k[A.cp_seg == 1][0]:g} N/m, c = {A.cp_c[A.cp_seg == 1][0]:g} N s/m per point;"
+                 f" seat back k = {A.cp_k[A.cp_seg == 0][0]:g} N/m, c = {A.cp_c[A.cp_seg == 0][0]:g} N s/m")
+    lines.append(f"  friction mu = {A.mu:g}, smoothing velocity {A.v_friction:g} m/s")
+    lines.append("")
+    lines.append("Interior (vehicle frame, origin at the design H-point)      start (x, y) m       end (x, y) m    angle deg")
+    for name, s in zip(SURFACES, A.surfaces):
+        ang = math.degrees(math.atan2(s[3] - s[1], s[2] - s[0]))
+        lines.append(f"  {name:10s} ({s[0]:+.3f}, {s[1]:+.3f})   ({s[2]:+.3f}, {s[3]:+.3f})   {ang:7.1f}")
+    belts = p["contact"]["belts"]
+    for k, name in enumerate(("lap", "shoulder")):
+        lines.append(
+            f"  {name} belt: anchor ({A.belt_anchor[k, 0]:+.3f}, {A.belt_anchor[k, 1]:+.3f}), attached at HAT ({A.belt_attach[k, 0]:+.3f}, {A.belt_attach[k, 1]:+.3f}),"
+            f" {100 * belts[name]['elongation_at_reference_force']:.0f} % elongation at {belts[name]['reference_force_N']:.0f} N"
+        )
+    pu = p["pulse"]["pulse"]
+    lines.append("")
+    lines.append(
+        f"Default pulse: {pu['shape']}, dV {pu['delta_v_km_per_h']} km/h over {pu['duration_s'] * 1000:.0f} ms,"
+        f" impact at {p['pulse']['timing']['impact_time_s']} s"
+    )
+    lines.append("")
+    ass = model.assumptions()
+    lines.append(f"Assumptions (values the paper does not give): {len(ass)} tables")
+    for kind, table, _ in ass:
+        lines.append(f"  - {kind}.{table}")
+    lines.append("")
+    lines.append("Files:")
+    for kind in model.files:
+        lines.append(f"  {kind:8s} {model.files[kind]}  sha256 {model.sha256[kind][:12]}")
+    if model.overrides:
+        lines.append("Overrides: " + ", ".join(f"{k} = {v}" for k, v in model.overrides.items()))
+    return "\n".join(lines)
