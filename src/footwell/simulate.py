@@ -26,7 +26,7 @@ from footwell.model.layout import COORDINATE_NAMES, NMUS, NQ, NX, STATE_NAMES
 from footwell.model.schema import MUSCLE_NAMES
 from footwell.physics.skeleton_gait2d import frames, point_world
 from footwell.physics.vehicle_pulse import Pulse
-METHODS = ("dopri5", "rosenbrock23")
+METHODS = ("dopri5", "ros34pw2")
 
 
 @dataclass(frozen=True)
@@ -40,7 +40,7 @@ class SolverOptions:
     max_step_s: float = 0.01
     max_steps: int = 5_000_000
     output_interval_s: float = 1e-4
-    jacobian_reuse: int = 10
+    jacobian_reuse: int = 20
 
     def tightened(self, factor: float) -> "SolverOptions":
         """The same options with both tolerances divided by ``factor``."""
@@ -228,7 +228,7 @@ def simulate(model, scenario: Scenario) -> SimulationResult:
             t0, x0, t1, t_out, A, inp, opts.rtol, atol, 0.0, opts.max_step_s, opts.max_steps, STATE_BOUNDS, x_out
         )
     else:
-        code, n_written, t_last, bad, nfev, nacc, nrej = integ.rosenbrock23(
+        code, n_written, t_last, bad, nfev, nacc, nrej = integ.ros34pw2(
             t0, x0, t1, t_out, A, inp, opts.rtol, atol, 0.0, opts.max_step_s, opts.max_steps, STATE_BOUNDS, x_out, opts.jacobian_reuse
         )
     t_s = t_out[:n_written]

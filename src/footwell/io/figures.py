@@ -142,3 +142,114 @@ def included_angles_deg(x) -> dict:
 
 
 __all__ = ["draw_driver", "model_figure", "joint_angles_deg", "included_angles_deg"]
+
+
+SCENARIO_STYLE = {"NM": dict(color="0.55", ls="-"), "MN": dict(color="tab:blue", ls="-"), "MX": dict(color="tab:red", ls="-")}
+
+
+def time_history_figure(results: dict, series: str, ylabel: str, title: str, path, impact_time_s: float,
+                        paper_peaks: dict | None = None, extra_series: str | None = None, extra_label: str | None = None):
+    """One force's time history for several crashes on one axis, impact marked (Figs. 6-8)."""
+    fig, ax = plt.subplots(figsize=(7.5, 4.6))
+    for name, r in results.items():
+        if series not in r.outputs or (series == "F_AT_N" and name == "NM"):
+            continue
+        st = SCENARIO_STYLE.get(name, {})
+        ax.plot(r.t, r.outputs[series], lw=1.8, label=name, **st)
+        if extra_series:
+            ax.plot(r.t, r.outputs[extra_series], lw=1.0, color=st.get("color"), ls="--",
+                    label=f"{name} {extra_label}" if extra_label else None)
+        if paper_peaks and paper_peaks.get(name) is not None:
+            ax.axhline(paper_peaks[name], color=st.get("color"), ls=":", lw=1.0)
+    ax.axvline(impact_time_s, color="k", lw=1.0, ls="--")
+    ax.annotate("vehicle impact", (impact_time_s, 1.0), xycoords=("data", "axes fraction"), xytext=(4, -14),
+                textcoords="offset points", fontsize=8)
+    if paper_peaks:
+        ax.plot([], [], "k:", lw=1.0, label="paper's peak")
+    ax.set_xlabel("time (s): static braking until the impact, then the crash")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title, fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="upper left")
+    fig.tight_layout()
+    from footwell.io.output import save_figure
+
+    save_figure(fig, path)
+    plt.close(fig)
+
+
+def kinematics_figure(model, results: dict, times: tuple, path, names: tuple = ("MN", "MX")):
+    """Stick figures in the moving vehicle at several instants, one row per crash (Fig. 9)."""
+    fig, axes = plt.subplots(len(names), len(times), figsize=(3.3 * len(times), 3.0 * len(names)), squeeze=False)
+    letters = "abcdefghijklmnop"
+    k = 0
+    for row, name in enumerate(names):
+        r = results[name]
+        for col, t in enumerate(times):
+            ax = axes[row, col]
+            i = int(np.argmin(np.abs(r.t - t)))
+            d = r.outputs["vehicle_x_m"][i]
+            draw_driver(ax, model, r.x[i], vehicle_dx=d, show_points=False, show_muscles=False)
+            # draw in the vehicle's frame: shift the view with the interior
+            ax.set_xlim(-0.6 + d, 1.35 + d)
+            ax.set_ylim(-0.45, 0.95)
+            ax.set_xticks([])
+            ax.set_yticks([])
+            ax.set_title(f"({letters[k]}) {name}, t = {r.t[i]:.3f} s", fontsize=9)
+            k += 1
+    fig.suptitle("Kinematics in the vehicle (impact at the first instant)", fontsize=10)
+    fig.tight_layout()
+    from footwell.io.output import save_figure
+
+    save_figure(fig, path)
+    plt.close(fig)
+
+
+def peaks_figure(summary: dict, paper: dict, path):
+    """Grouped bars of the peak forces of each crash, with the paper's values beside them (Fig. 10)."""
+    keys = [("peak_F_RF_N", "F_RF rearfoot"), ("peak_F_AT_N", "F_AT Achilles"), ("peak_F_AJ_N", "F_AJ ankle"), ("peak_F_AJC_N", "F_AJC bone-on-bone")]
+    scen = ("NM", "MN", "MX")
+    fig, axes = plt.subplots(1, len(keys), figsize=(14, 4.2))
+    for ax, (key, label) in zip(axes, keys):
+        x = np.arange(len(scen))
+        ours = [summary[s].get(key) or 0.0 for s in scen]
+        pk = "peak_F_AJ_N" if key == "peak_F_AJC_N" else key
+        theirs = [paper[s].get(pk) or 0.0 for s in scen]
+        b1 = ax.bar(x - 0.2, ours, 0.4, label="footwell", color=[SCENARIO_STYLE[s]["color"] for s in scen])
+        b2 = ax.bar(x + 0.2, theirs, 0.4, label="paper" + (" (F_AJ)" if key == "peak_F_AJC_N" else ""), color="white", edgecolor="k", hatch="//")
+        for bars in (b1, b2):
+            for bar in bars:
+                h = bar.get_height()
+                if h > 0:
+                    ax.annotate(f"{h:.0f}", (bar.get_x() + bar.get_width() / 2, h), ha="center", va="bottom", fontsize=7)
+        ax.set_xticks(x, scen)
+        ax.set_title(label, fontsize=10)
+        ax.set_ylabel("peak force (N)")
+        ax.grid(axis="y", alpha=0.3)
+    axes[0].legend(fontsize=8)
+    fig.tight_layout()
+    from footwell.io.output import save_figure
+
+    save_figure(fig, path)
+    plt.close(fig)
+
+
+def sweep_figure(levels, curves: dict, path, title: str):
+    """Peak forces against activation level (``curves``: label -> {series: values})."""
+    fig, axes = plt.subplots(1, 3, figsize=(14, 4.2))
+    for ax, (key, label) in zip(axes, (("F_RF_N", "F_RF rearfoot"), ("F_AT_N", "F_AT Achilles"), ("F_AJC_N", "ankle force (F_AJ solid, F_AJC dashed)"))):
+        for name, c in curves.items():
+            line, = ax.plot(100 * np.asarray(levels), c[key], "o-", ms=3, label=name)
+            if key == "F_AJC_N":
+                ax.plot(100 * np.asarray(levels), c["F_AJ_N"], "s--", ms=3, color=line.get_color())
+        ax.set_xlabel("activation (% of maximum)")
+        ax.set_ylabel("peak force (N)")
+        ax.set_title(label, fontsize=10)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    from footwell.io.output import save_figure
+
+    save_figure(fig, path)
+    plt.close(fig)

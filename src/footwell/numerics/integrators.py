@@ -10,9 +10,10 @@ scipy.integrate.solve_ivp at tight tolerance.
 * ``dopri5``: explicit Runge-Kutta 5(4) of Dormand & Prince with the PI step control and the
   4th-order dense output of Hairer, Norsett & Wanner (Solving ODEs I, sec. II.4-II.6, code
   DOPRI5). The default for crash simulations.
-* ``rosenbrock23``: the L-stable 2(3) Rosenbrock pair of Shampine & Reichelt (1997, MATLAB
-  ode23s) with finite-difference Jacobian and time derivative, for stiff phases (long static
-  braking settles).
+* ``ros34pw2``: the 4-stage, 3rd-order Rosenbrock-W method ROS34PW2 of Rang & Angermann
+  (2005, BIT 45:761), stiffly accurate, with an embedded 2nd-order solution. As a W-method it
+  keeps its order with an approximate Jacobian, so the finite-difference Jacobian is reused over
+  many steps. For stiff phases such as the sticky-friction settling of static braking.
 
 Both write states at the requested output times (dense output), stop with a status on a
 non-finite or out-of-bounds state and report the offending state index and the time.
@@ -241,29 +242,59 @@ def _jacobian_fd(t, y, f0, m, inp, J, ytmp, ftmp, atol):
     return n
 
 
-@njit
-def rosenbrock23(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bounds, x_out, jac_age_max):
-    """Integrate with the Shampine-Reichelt L-stable Rosenbrock 2(3) pair (ode23s).
 
-    The Jacobian is recomputed after a rejected step or after ``jac_age_max`` accepted steps
-    (the pair keeps its order with an outdated Jacobian only approximately, so the error
-    estimate decides). Output by Hermite-cubic interpolation. Same returns as :func:`dopri5`.
+# ROS34PW2 (Rang & Angermann 2005): A (alpha), Gamma (gamma_ij with gamma on the diagonal), b, b_hat
+_RW_GAMMA = 4.3586652150845900e-1
+_RW_A = np.array([
+    [0.0, 0.0, 0.0, 0.0],
+    [8.7173304301691801e-1, 0.0, 0.0, 0.0],
+    [8.4457060015369423e-1, -1.1299064236484185e-1, 0.0, 0.0],
+    [0.0, 0.0, 1.0, 0.0],
+])
+_RW_G = np.array([
+    [_RW_GAMMA, 0.0, 0.0, 0.0],
+    [-8.7173304301691801e-1, _RW_GAMMA, 0.0, 0.0],
+    [-9.0338057013044082e-1, 5.4180672388095326e-2, _RW_GAMMA, 0.0],
+    [2.4212380706095346e-1, -1.2232505839045147, 5.4526025533510214e-1, _RW_GAMMA],
+])
+_RW_B = np.array([2.4212380706095346e-1, -1.2232505839045147, 1.5452602553351020, 4.3586652150845900e-1])
+_RW_BHAT = np.array([3.7810903145819369e-1, -9.6042292212423178e-2, 0.5, 2.1793326075422950e-1])
+# transformed form (Hairer & Wanner II, sec. IV.7): u = Gamma k avoids products with J
+_RW_GINV = np.linalg.inv(_RW_G)
+RW_A_T = _RW_A @ _RW_GINV
+RW_C_T = np.diag(1.0 / np.diag(_RW_G)) - _RW_GINV
+RW_M = _RW_B @ _RW_GINV
+RW_MHAT = _RW_BHAT @ _RW_GINV
+RW_ALPHA = _RW_A.sum(axis=1)
+RW_GAMMA_ROW = _RW_G.sum(axis=1)
+
+
+@njit
+def ros34pw2(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bounds, x_out, jac_age_max):
+    """Integrate with the Rosenbrock-W method ROS34PW2 (order 3, embedded order 2).
+
+    The finite-difference Jacobian (and df/dt) is reused until ``jac_age_max`` steps have been
+    accepted with it or a step is rejected. Output by Hermite-cubic interpolation between steps.
+    Same arguments and returns as :func:`dopri5` plus ``jac_age_max``.
     """
     n = x0.shape[0]
     nout = t_out.shape[0]
     dummy = np.empty(1)
-    d = 1.0 / (2.0 + math.sqrt(2.0))
-    e32 = 6.0 + math.sqrt(2.0)
+    gam = _RW_GAMMA
+    aT = RW_A_T
+    cT = RW_C_T
+    mw = RW_M
+    mh = RW_MHAT
+    alpha = RW_ALPHA
+    grow = RW_GAMMA_ROW
     y = x0.copy()
     ynew = np.empty(n)
     f0 = np.empty(n)
     f1 = np.empty(n)
-    f2 = np.empty(n)
-    k1 = np.empty(n)
-    k2 = np.empty(n)
-    k3 = np.empty(n)
+    fs = np.empty(n)
     ytmp = np.empty(n)
     ftmp = np.empty(n)
+    U = np.empty((4, n))
     J = np.empty((n, n))
     T = np.empty(n)
     W = np.empty((n, n))
@@ -282,10 +313,10 @@ def rosenbrock23(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps,
     nfev += 1
     h = h0 if h0 > 0.0 else 1e-4
     h = min(h, h_max)
-    jac_fresh = False
     jac_age = jac_age_max + 1
-    steps = 0
+    jac_fresh = False
     w_h = -1.0
+    steps = 0
     while t < t_end:
         if steps >= max_steps:
             return MAX_STEPS, iout, t, -1, nfev, nacc, nrej
@@ -299,7 +330,6 @@ def rosenbrock23(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps,
             if ne < 0:
                 return RHS_FAILED, iout, t, -1, nfev, nacc, nrej
             nfev += ne
-            # time derivative df/dt (the pulse makes f non-autonomous)
             dt_fd = math.sqrt(2.2e-16) * max(abs(t), 1e-3)
             if evaluate(t + dt_fd, y, m, inp, ftmp, dummy, False) != STATUS_OK:
                 return RHS_FAILED, iout, t, -1, nfev, nacc, nrej
@@ -312,49 +342,60 @@ def rosenbrock23(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps,
         if w_h != h:
             for i in range(n):
                 for j in range(n):
-                    W[i, j] = -h * d * J[i, j]
-                W[i, i] += 1.0
+                    W[i, j] = -J[i, j]
+                W[i, i] += 1.0 / (h * gam)
             if not lu_factor_inplace(W, piv):
                 return RHS_FAILED, iout, t, -1, nfev, nacc, nrej
             w_h = h
-        for i in range(n):
-            k1[i] = f0[i] + h * d * T[i]
-        lu_solve_inplace(W, piv, k1)
-        for i in range(n):
-            ytmp[i] = y[i] + 0.5 * h * k1[i]
-        st = evaluate(t + 0.5 * h, ytmp, m, inp, f1, dummy, False)
-        for i in range(n):
-            k2[i] = f1[i] - k1[i]
-        lu_solve_inplace(W, piv, k2)
-        for i in range(n):
-            k2[i] += k1[i]
-            ynew[i] = y[i] + h * k2[i]
-        st |= evaluate(t + h, ynew, m, inp, f2, dummy, False)
-        nfev += 2
+        st = STATUS_OK
+        for s in range(4):
+            if s == 0:
+                for i in range(n):
+                    fs[i] = f0[i]
+            else:
+                for i in range(n):
+                    acc = y[i]
+                    for j in range(s):
+                        acc += aT[s, j] * U[j, i]
+                    ytmp[i] = acc
+                st |= evaluate(t + alpha[s] * h, ytmp, m, inp, fs, dummy, False)
+                nfev += 1
+            for i in range(n):
+                acc = fs[i] + grow[s] * h * T[i]
+                for j in range(s):
+                    acc += cT[s, j] / h * U[j, i]
+                U[s, i] = acc
+            lu_solve_inplace(W, piv, U[s])
         if st != STATUS_OK:
             h *= 0.25
             nrej += 1
             jac_age = jac_age_max + 1
             continue
+        ssum = 0.0
         for i in range(n):
-            k3[i] = f2[i] - e32 * (k2[i] - f1[i]) - 2.0 * (k1[i] - f0[i]) + h * d * T[i]
-        lu_solve_inplace(W, piv, k3)
-        s = 0.0
-        for i in range(n):
-            ei = h / 6.0 * (k1[i] - 2.0 * k2[i] + k3[i])
-            sc = atol[i] + rtol * max(abs(y[i]), abs(ynew[i]))
-            s += (ei / sc) ** 2
-        e = math.sqrt(s / n)
+            yn = y[i]
+            ei = 0.0
+            for j in range(4):
+                yn += mw[j] * U[j, i]
+                ei += (mw[j] - mh[j]) * U[j, i]
+            ynew[i] = yn
+            sc = atol[i] + rtol * max(abs(y[i]), abs(yn))
+            ssum += (ei / sc) ** 2
+        e = math.sqrt(ssum / n)
         if not math.isfinite(e):
             h *= 0.25
             nrej += 1
             jac_age = jac_age_max + 1
             continue
-        fac = 0.8 * (1.0 / max(e, 1e-10)) ** (1.0 / 3.0)
+        fac = 0.9 * (1.0 / max(e, 1e-10)) ** (1.0 / 3.0)
         if e <= 1.0:
+            if evaluate(t + h, ynew, m, inp, f1, dummy, False) != STATUS_OK:
+                h *= 0.25
+                nrej += 1
+                continue
+            nfev += 1
             nacc += 1
             jac_age += 1
-            # Hermite cubic between (t, y, f0) and (t + h, ynew, f2)
             while iout < nout and t_out[iout] <= t + h:
                 th = (t_out[iout] - t) / h
                 h00 = (1.0 + 2.0 * th) * (1.0 - th) ** 2
@@ -362,21 +403,24 @@ def rosenbrock23(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps,
                 h01 = th * th * (3.0 - 2.0 * th)
                 h11 = th * th * (th - 1.0)
                 for i in range(n):
-                    x_out[iout, i] = h00 * y[i] + h10 * h * f0[i] + h01 * ynew[i] + h11 * h * f2[i]
+                    x_out[iout, i] = h00 * y[i] + h10 * h * f0[i] + h01 * ynew[i] + h11 * h * f1[i]
                 iout += 1
             t = t + h
             for i in range(n):
                 y[i] = ynew[i]
-                f0[i] = f2[i]
+                f0[i] = f1[i]
             bad = _check_state(y, bounds)
             if bad >= 0:
                 return (NONFINITE_STATE if bad < n else OUT_OF_BOUNDS), iout, t, bad, nfev, nacc, nrej
             jac_fresh = False
-            hn = h * min(5.0, fac)
+            hn = h * min(4.0, max(0.2, fac))
+            # keep the factorisation when the step would change only a little
+            if abs(hn - h) < 0.2 * h:
+                hn = h
             h = min(hn, h_max)
         else:
             nrej += 1
             if not jac_fresh:
                 jac_age = jac_age_max + 1
-            h = h * max(0.1, fac)
+            h = h * max(0.2, fac)
     return SUCCESS, iout, t, -1, nfev, nacc, nrej

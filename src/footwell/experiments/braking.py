@@ -1,0 +1,268 @@
+"""Static braking (Hardin et al. 2004, Methods): find the muscle activations of the driver's
+minimal-effort braking posture.
+
+"Initial conditions were obtained by performing a 4-s simulation of static braking without
+vehicle deceleration. Suitable static muscle stimulation levels were found by minimizing the
+sum of the six muscle activation levels, while requiring a final steady state with pedal force
+of 400 N and a distance between heel and toepan of 5 cm."
+
+One evaluation is one 4 s simulation from the design posture with constant activations. Its
+end state must be steady: joint and CE speeds below thresholds over the last ``steady_window``.
+With smooth Coulomb friction nothing is ever exactly at rest (friction is viscous at low slip
+speed, so the body creeps); the thresholds are set by the crash's time scale: at 0.02 rad/s the
+posture drifts by 0.004 rad (0.2 deg) in the 0.19 s between the end of braking and the peak
+forces, negligible against the crash motion.
+
+Two routes minimise sum(a) subject to F_FF = 400 N, heel gap = 5 cm and steadiness:
+
+* ``annealing``: simulated annealing as the paper did (Goffe et al. 1994), here
+  ``scipy.optimize.dual_annealing`` with an explicit seed, on a penalised objective, followed by
+  a gradient polish of the constraints;
+* ``gradient`` (the default, faster): SLSQP with finite-difference derivatives of the same
+  simulations, computed in parallel threads (the compiled simulation releases the GIL).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from footwell.model.schema import MUSCLE_NAMES
+from footwell.simulate import STATE_BOUNDS, Scenario, SolverOptions, design_state, make_inputs
+
+NMUS = len(MUSCLE_NAMES)
+
+
+@dataclass(frozen=True)
+class BrakingTargets:
+    """The paper's pre-impact targets and the steady-state thresholds."""
+
+    forefoot_force_N: float = 400.0  # Mazzae et al. 1999, via the paper
+    heel_gap_m: float = 0.05  # paper
+    duration_s: float = 4.0  # paper
+    steady_window_s: float = 0.5
+    max_joint_speed: float = 0.02  # rad/s (angles) and m/s (hip position)
+    max_ce_speed: float = 0.02  # L_CEopt/s, active muscles
+    force_tolerance_N: float = 1.0
+    gap_tolerance_m: float = 0.0005
+
+
+#: integrator settings of the braking simulations: the sticky friction makes the settling
+#: stability-limited, so DOPRI5 at a modest tolerance is already accurate to ~1e-9
+BRAKING_SOLVER = SolverOptions(method="ros34pw2", rtol=1e-6, atol=1e-8, max_step_s=0.05, output_interval_s=0.05, jacobian_reuse=20)
+
+
+@dataclass
+class BrakingEvaluation:
+    """Outcome of one static-braking simulation."""
+
+    activations: np.ndarray
+    end_state: np.ndarray
+    forefoot_force_N: float
+    heel_gap_m: float
+    rearfoot_force_N: float
+    max_joint_speed: float
+    max_ce_speed: float
+    steady: bool
+    ok: bool
+    message: str
+
+    def residuals(self, targets: BrakingTargets) -> np.ndarray:
+        """Normalised constraint residuals (force / 400 N, gap / 5 cm)."""
+        return np.array(
+            [
+                (self.forefoot_force_N - targets.forefoot_force_N) / targets.forefoot_force_N,
+                (self.heel_gap_m - targets.heel_gap_m) / targets.heel_gap_m,
+            ]
+        )
+
+
+def simulate_braking(model, activations: np.ndarray, x0: np.ndarray, targets: BrakingTargets = BrakingTargets(),
+                     solver: SolverOptions = BRAKING_SOLVER) -> BrakingEvaluation:
+    """One static-braking simulation (no crash) from x0 with constant activations."""
+    from footwell.numerics.integrators import STATUS_TEXT, SUCCESS, dopri5, ros34pw2
+    from footwell.numerics.rhs import OUT, outputs_along
+
+    a = np.clip(np.asarray(activations, float), 0.0, 1.0)
+    sc = Scenario(name="braking", activations=dict(zip(MUSCLE_NAMES, a)), initial_state=x0, pulse=None)
+    inp = make_inputs(model, sc, x0)
+    T = targets.duration_s
+    t_out = np.linspace(T - targets.steady_window_s, T, 6)
+    x_out = np.zeros((t_out.size, x0.size))
+    atol = np.full(x0.size, solver.atol)
+    A = model.arrays
+    if solver.method == "dopri5":
+        code, n, *_ = dopri5(0.0, x0, T, t_out, A, inp, solver.rtol, atol, 0.0, solver.max_step_s, solver.max_steps, STATE_BOUNDS, x_out)
+    else:
+        code, n, *_ = ros34pw2(0.0, x0, T, t_out, A, inp, solver.rtol, atol, 0.0, solver.max_step_s, solver.max_steps, STATE_BOUNDS, x_out, solver.jacobian_reuse)
+    if code != SUCCESS or n < t_out.size:
+        return BrakingEvaluation(a, x_out[max(n - 1, 0)], math.nan, math.nan, math.nan, math.inf, math.inf, False, False, STATUS_TEXT[code])
+    out = outputs_along(t_out, x_out, A, inp)
+    end = out[-1]
+    qd = np.abs(x_out[:, 9:18]).max()
+    active = a > 0.0
+    vce = np.abs(out[:, OUT["vce_glutei_lceopt_per_s"] : OUT["vce_glutei_lceopt_per_s"] + NMUS][:, active]).max() if active.any() else 0.0
+    steady = qd <= targets.max_joint_speed and vce <= targets.max_ce_speed
+    return BrakingEvaluation(
+        a, x_out[-1].copy(), float(end[OUT["F_FF_N"]]), float(end[OUT["heel_gap_r_m"]]), float(end[OUT["F_RF_N"]]),
+        float(qd), float(vce), bool(steady), True, "steady" if steady else "not steady",
+    )
+
+
+@dataclass
+class BrakingOptimum:
+    """The minimal-effort braking activations and how they were found."""
+
+    route: str
+    activations: dict
+    evaluation: BrakingEvaluation
+    evaluations: int
+    wall_s: float
+    success: bool
+    message: str
+    seed: int | None = None
+    start_state: np.ndarray | None = None
+    history: list = field(default_factory=list)
+
+    def constraint_residuals(self, targets: BrakingTargets) -> dict:
+        e = self.evaluation
+        return {
+            "forefoot_force_N": e.forefoot_force_N - targets.forefoot_force_N,
+            "heel_gap_m": e.heel_gap_m - targets.heel_gap_m,
+            "max_joint_speed": e.max_joint_speed,
+            "max_ce_speed": e.max_ce_speed,
+        }
+
+
+class _Evaluator:
+    """Caches braking simulations by activation vector and counts them."""
+
+    def __init__(self, model, x0, targets, solver, threads: int):
+        self.model, self.x0, self.targets, self.solver = model, x0, targets, solver
+        self.cache: dict[tuple, BrakingEvaluation] = {}
+        self.count = 0
+        self.pool = ThreadPoolExecutor(max_workers=threads) if threads > 1 else None
+
+    def __call__(self, a) -> BrakingEvaluation:
+        key = tuple(np.round(np.clip(np.asarray(a, float), 0.0, 1.0), 12))
+        hit = self.cache.get(key)
+        if hit is None:
+            hit = simulate_braking(self.model, np.array(key), self.x0, self.targets, self.solver)
+            self.cache[key] = hit
+            self.count += 1
+        return hit
+
+    def many(self, points: list) -> list:
+        if self.pool is None:
+            return [self(p) for p in points]
+        return list(self.pool.map(self, points))
+
+    def close(self):
+        if self.pool is not None:
+            self.pool.shutdown()
+
+
+def _constraint_vectors(ev: BrakingEvaluation, targets: BrakingTargets) -> tuple[np.ndarray, np.ndarray]:
+    if not ev.ok:
+        return np.array([10.0, 10.0]), np.array([-10.0])
+    eq = ev.residuals(targets)
+    # the optimiser keeps a 10 % margin so that the steady-state check passes, not just touches
+    ineq = np.array([1.0 - ev.max_joint_speed / (0.9 * targets.max_joint_speed)])
+    return eq, ineq
+
+
+def optimise_gradient(model, targets: BrakingTargets = BrakingTargets(), x0=None, start=None,
+                      solver: SolverOptions = BRAKING_SOLVER, threads: int = 2, max_iter: int = 60,
+                      fd_step: float = 1e-4, progress=None) -> BrakingOptimum:
+    """SLSQP on sum(a) with the braking constraints; derivatives by parallel finite differences."""
+    from scipy.optimize import minimize
+
+    x0 = design_state(model) if x0 is None else np.asarray(x0, float)
+    start = np.array([0.1, 0.0, 0.0, 0.1, 0.2, 0.1]) if start is None else np.asarray(start, float)
+    ev = _Evaluator(model, x0, targets, solver, threads)
+    t0 = time.perf_counter()
+    jac_cache: dict = {}
+
+    def fd(a):
+        key = tuple(np.round(a, 12))
+        if key not in jac_cache:
+            pts = [np.asarray(a, float)]
+            for i in range(NMUS):
+                p = np.array(a, float)
+                h = fd_step if p[i] + fd_step <= 1.0 else -fd_step
+                p[i] += h
+                pts.append(p)
+            res = ev.many(pts)
+            base_eq, base_in = _constraint_vectors(res[0], targets)
+            J_eq = np.zeros((2, NMUS))
+            J_in = np.zeros((1, NMUS))
+            for i in range(NMUS):
+                h = pts[i + 1][i] - pts[0][i]
+                e_eq, e_in = _constraint_vectors(res[i + 1], targets)
+                J_eq[:, i] = (e_eq - base_eq) / h
+                J_in[:, i] = (e_in - base_in) / h
+            jac_cache[key] = (J_eq, J_in)
+            if progress:
+                e0 = res[0]
+                progress(f"  gradient route: {ev.count:4d} simulations, sum(a) = {np.sum(a):.4f}, "
+                         f"F_FF = {e0.forefoot_force_N:7.1f} N, gap = {100 * e0.heel_gap_m:5.2f} cm")
+        return jac_cache[key]
+
+    cons = [
+        {"type": "eq", "fun": lambda a: _constraint_vectors(ev(a), targets)[0], "jac": lambda a: fd(a)[0]},
+        {"type": "ineq", "fun": lambda a: _constraint_vectors(ev(a), targets)[1], "jac": lambda a: fd(a)[1]},
+    ]
+    try:
+        r = minimize(lambda a: float(np.sum(a)), start, jac=lambda a: np.ones(NMUS), method="SLSQP",
+                     bounds=[(0.0, 1.0)] * NMUS, constraints=cons, options={"maxiter": max_iter, "ftol": 1e-9})
+    finally:
+        ev.close()
+    a = np.clip(r.x, 0.0, 1.0)
+    best = ev(a)
+    ok = _feasible(best, targets)
+    msg = f"SLSQP: {r.message}" + ("" if ok else "; constraints not met within tolerance")
+    return BrakingOptimum("gradient", dict(zip(MUSCLE_NAMES, map(float, a))), best, ev.count, time.perf_counter() - t0,
+                          bool(ok), msg, None, x0)
+
+
+def _feasible(e: BrakingEvaluation, t: BrakingTargets) -> bool:
+    return (e.ok and abs(e.forefoot_force_N - t.forefoot_force_N) <= t.force_tolerance_N
+            and abs(e.heel_gap_m - t.heel_gap_m) <= t.gap_tolerance_m and e.steady)
+
+
+def optimise_annealing(model, targets: BrakingTargets = BrakingTargets(), x0=None, seed: int = 2004,
+                       maxfun: int = 1500, solver: SolverOptions = BRAKING_SOLVER, threads: int = 2,
+                       penalty: float = 100.0, progress=None) -> BrakingOptimum:
+    """Simulated annealing (scipy.optimize.dual_annealing, seeded) on a penalised objective,
+    then a gradient polish so that the constraints hold exactly."""
+    from scipy.optimize import dual_annealing
+
+    x0 = design_state(model) if x0 is None else np.asarray(x0, float)
+    ev = _Evaluator(model, x0, targets, solver, 1)
+    t0 = time.perf_counter()
+
+    def objective(a):
+        e = ev(a)
+        if not e.ok:
+            return 1e3
+        eq, ineq = _constraint_vectors(e, targets)
+        return float(np.sum(a) + penalty * (np.sum(eq**2) + np.sum(np.minimum(ineq, 0.0) ** 2)))
+
+    def cb(x, f, context):
+        if progress and ev.count % 100 < 5:
+            progress(f"  annealing route: {ev.count:5d} simulations, best penalised objective {f:.4f}")
+        return False
+
+    r = dual_annealing(objective, bounds=[(0.0, 1.0)] * NMUS, seed=seed, maxfun=maxfun, callback=cb,
+                       minimizer_kwargs={"method": "L-BFGS-B", "options": {"maxfun": 200}})
+    ev.close()
+    n_anneal = ev.count
+    polish = optimise_gradient(model, targets, x0, start=np.clip(r.x, 0, 1), solver=solver, threads=threads, progress=progress)
+    out = BrakingOptimum("annealing", polish.activations, polish.evaluation, n_anneal + polish.evaluations,
+                         time.perf_counter() - t0, polish.success,
+                         f"dual_annealing: {r.message[0] if isinstance(r.message, list) else r.message}; polish: {polish.message}", seed, x0)
+    return out

@@ -1,0 +1,96 @@
+"""The paper's three crash simulations, all from the MN braking steady state.
+
+"Three models were tested: maximal muscle activation (MX, panic braking), minimal muscle
+activation (MN), and no muscles (NM). ... Each model was placed on the vehicle contact surfaces
+using initial segment positions and velocities, and muscle contractile element lengths that
+existed at the end of the simulation of static braking with minimal muscle activation (MN) with
+the exception of MX. It was necessary to set the L_CE at slack length for MX" (Hardin et al.
+2004). Vehicle impact at 0.064 s (Fig. 9 caption).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from footwell.model.schema import MUSCLE_NAMES
+from footwell.physics.vehicle_pulse import KMH, Pulse, analytic_pulse
+from footwell.simulate import NQ, Scenario, SimulationResult, SolverOptions, lce_at_see_slack, simulate
+
+#: the default crash integrator: explicit Dormand-Prince; the convergence test shows the peaks
+#: do not move when its tolerances are tightened 100x
+CRASH_SOLVER = SolverOptions(method="dopri5", rtol=1e-6, atol=1e-8, max_step_s=1e-3, output_interval_s=1e-4)
+
+PEAK_SERIES = ("F_RF_N", "F_AT_N", "F_AJ_N", "F_AJC_N")
+
+
+def default_pulse(model) -> Pulse:
+    """The pulse file's reconstruction of NHTSA test 2075."""
+    p = model.params["pulse"]["pulse"]
+    return analytic_pulse(p["shape"], p["duration_s"], delta_v_m_per_s=p["delta_v_km_per_h"] * KMH)
+
+
+def crash_scenarios(model, braking_state: np.ndarray, mn_activations: dict, pulse: Pulse | None = None,
+                    impact_time_s: float | None = None, end_time_s: float = 0.3,
+                    solver: SolverOptions = CRASH_SOLVER) -> dict[str, Scenario]:
+    """NM, MN and MX scenarios from the MN braking end state (MX with every SEE at slack)."""
+    pulse = default_pulse(model) if pulse is None else pulse
+    t_imp = model.params["pulse"]["timing"]["impact_time_s"] if impact_time_s is None else impact_time_s
+    x_mn = np.array(braking_state, float)
+    x_mx = x_mn.copy()
+    x_mx[2 * NQ :] = lce_at_see_slack(model, x_mn[:NQ])
+    base = Scenario(pulse=pulse, impact_time_s=t_imp, end_time_s=end_time_s, solver=solver)
+    return {
+        "NM": replace(base, name="NM", activations=None, initial_state=x_mn),
+        "MN": replace(base, name="MN", activations=dict(mn_activations), initial_state=x_mn),
+        "MX": replace(base, name="MX", activations={m: 1.0 for m in MUSCLE_NAMES}, initial_state=x_mx),
+    }
+
+
+@dataclass
+class CrashPeaks:
+    """Peak and pre-impact values of the paper's dependent variables in one crash."""
+
+    scenario: str
+    peaks: dict
+    peak_times: dict
+    pre_impact: dict
+    status: str
+    message: str
+    wall_s: float
+
+    def as_summary(self, has_muscles: bool) -> dict:
+        d = {}
+        for key in PEAK_SERIES:
+            short = key[:-2]
+            na = (key == "F_AT_N" and not has_muscles)
+            d[f"peak_{short}_N"] = None if na else _f(self.peaks[key])
+            d[f"pre_impact_{short}_N"] = None if na else _f(self.pre_impact[key])
+            d[f"time_of_peak_{short}_s"] = None if na else _f(self.peak_times[key])
+        d["status"] = self.status
+        d["message"] = self.message
+        d["wall_s"] = self.wall_s
+        return d
+
+
+def _f(v):
+    return None if v is None or not np.isfinite(v) else float(v)
+
+
+def crash_peaks(result: SimulationResult, extra: tuple = ()) -> CrashPeaks:
+    """Peaks after the impact, and values at the impact (just before the pulse acts)."""
+    t_imp = result.impact_time_s if result.impact_time_s is not None else 0.0
+    peaks, times, pre = {}, {}, {}
+    for key in PEAK_SERIES + tuple(extra):
+        if result.t.size == 0:
+            peaks[key] = times[key] = pre[key] = float("nan")
+            continue
+        v, t = result.peak(key, t_from=t_imp)
+        peaks[key], times[key] = v, t
+        pre[key] = result.value_at(key, t_imp)
+    return CrashPeaks(result.scenario, peaks, times, pre, result.status, result.message, result.wall_s)
+
+
+def run_crashes(model, scenarios: dict[str, Scenario]) -> dict[str, SimulationResult]:
+    return {name: simulate(model, sc) for name, sc in scenarios.items()}

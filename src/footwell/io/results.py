@@ -1,0 +1,62 @@
+"""Results to files: time-series CSV and summary JSON, written atomically."""
+
+from __future__ import annotations
+
+import io
+
+import numpy as np
+
+from footwell.io.output import write_json, write_text
+from footwell.model.schema import MUSCLE_NAMES
+from footwell.simulate import SimulationResult
+
+#: the columns of every timeseries CSV, in order
+TIMESERIES_COLUMNS = (
+    ["time_s", "F_RF_N", "F_AT_N", "F_AJ_N", "F_AJC_N", "F_FF_N"]
+    + [f"F_{m}_N" for m in MUSCLE_NAMES]
+    + ["F_foot_r_total_N", "F_foot_l_total_N", "F_seat_pan_total_N", "F_seat_back_total_N", "F_lap_belt_N", "F_shoulder_belt_N"]
+    + [f"angle_{j}_deg" for j in ("hat_angle", "hip_r", "knee_r", "ankle_r", "hip_l", "knee_l", "ankle_l")]
+    + ["trunk_forward_m", "heel_gap_r_m", "vehicle_x_m", "vehicle_vx_m_per_s", "vehicle_ax_m_per_s2"]
+)
+
+
+def _resultant(o: dict, regions: tuple[str, ...]) -> np.ndarray:
+    fx = sum(o[f"{r}_Fx_N"] for r in regions)
+    fy = sum(o[f"{r}_Fy_N"] for r in regions)
+    return np.hypot(fx, fy)
+
+
+def timeseries_table(result: SimulationResult) -> dict[str, np.ndarray]:
+    """The CSV columns of a result (contact totals are resultant magnitudes)."""
+    o = result.outputs
+    derived = {
+        "time_s": result.t,
+        "F_foot_r_total_N": _resultant(o, ("rearfoot_r", "forefoot_r")),
+        "F_foot_l_total_N": _resultant(o, ("rearfoot_l", "forefoot_l")),
+        "F_seat_pan_total_N": _resultant(o, ("seat_pan_r", "seat_pan_l")),
+        "F_seat_back_total_N": _resultant(o, ("seat_back",)),
+    }
+    return {c: np.asarray(derived[c] if c in derived else o[c], float) for c in TIMESERIES_COLUMNS}
+
+
+def write_timeseries_csv(path, result: SimulationResult, header_comment: str | None = None) -> None:
+    table = timeseries_table(result)
+    data = np.column_stack([table[c] for c in TIMESERIES_COLUMNS]) if result.t.size else np.zeros((0, len(TIMESERIES_COLUMNS)))
+    buf = io.StringIO()
+    if header_comment:
+        for line in header_comment.splitlines():
+            buf.write(f"# {line}\n")
+    buf.write(",".join(TIMESERIES_COLUMNS) + "\n")
+    np.savetxt(buf, data, delimiter=",", fmt="%.9g")
+    write_text(path, buf.getvalue())
+
+
+def read_timeseries_csv(path) -> dict[str, np.ndarray]:
+    with open(path, encoding="utf-8") as fh:
+        lines = [ln for ln in fh if not ln.startswith("#")]
+    cols = lines[0].strip().split(",")
+    data = np.loadtxt(lines[1:], delimiter=",", ndmin=2) if len(lines) > 1 else np.zeros((0, len(cols)))
+    return {c: data[:, i] for i, c in enumerate(cols)}
+
+
+__all__ = ["TIMESERIES_COLUMNS", "timeseries_table", "write_timeseries_csv", "read_timeseries_csv", "write_json"]
