@@ -50,7 +50,14 @@ def crash_scenarios(model, braking_state: np.ndarray, mn_activations: dict, puls
 
 @dataclass
 class CrashPeaks:
-    """Peak and pre-impact values of the paper's dependent variables in one crash."""
+    """Peak and pre-impact values of the paper's dependent variables in one crash.
+
+    ``peaks`` are taken over the crash phase, from the impact to the end of the deceleration
+    pulse: the paper's peaks "occur very early in the kinematic response" (Results). After the
+    pulse the occupant rebounds off the elastic belts (the paper's belts are undamped springs)
+    and the model, which has no seat-back contact at the pelvis, is thrown back through the seat
+    back; those late forces are reported separately as ``peaks_whole_run``, not compared.
+    """
 
     scenario: str
     peaks: dict
@@ -59,6 +66,9 @@ class CrashPeaks:
     status: str
     message: str
     wall_s: float
+    window_s: tuple = (0.0, 0.0)
+    peaks_whole_run: dict = None
+    peak_times_whole_run: dict = None
 
     def as_summary(self, has_muscles: bool) -> dict:
         d = {}
@@ -68,6 +78,9 @@ class CrashPeaks:
             d[f"peak_{short}_N"] = None if na else _f(self.peaks[key])
             d[f"pre_impact_{short}_N"] = None if na else _f(self.pre_impact[key])
             d[f"time_of_peak_{short}_s"] = None if na else _f(self.peak_times[key])
+            d[f"whole_run_peak_{short}_N"] = None if na else _f(self.peaks_whole_run[key])
+            d[f"whole_run_time_of_peak_{short}_s"] = None if na else _f(self.peak_times_whole_run[key])
+        d["peak_window_s"] = [float(self.window_s[0]), float(self.window_s[1])]
         d["status"] = self.status
         d["message"] = self.message
         d["wall_s"] = self.wall_s
@@ -78,18 +91,20 @@ def _f(v):
     return None if v is None or not np.isfinite(v) else float(v)
 
 
-def crash_peaks(result: SimulationResult, extra: tuple = ()) -> CrashPeaks:
-    """Peaks after the impact, and values at the impact (just before the pulse acts)."""
+def crash_peaks(result: SimulationResult, pulse_duration_s: float, extra: tuple = ()) -> CrashPeaks:
+    """Peaks over the crash phase [impact, impact + pulse duration], values at the impact (just
+    before the pulse acts), and peaks over the whole run after the impact."""
     t_imp = result.impact_time_s if result.impact_time_s is not None else 0.0
-    peaks, times, pre = {}, {}, {}
+    t_end = t_imp + pulse_duration_s
+    peaks, times, pre, whole, whole_t = {}, {}, {}, {}, {}
     for key in PEAK_SERIES + tuple(extra):
         if result.t.size == 0:
-            peaks[key] = times[key] = pre[key] = float("nan")
+            peaks[key] = times[key] = pre[key] = whole[key] = whole_t[key] = float("nan")
             continue
-        v, t = result.peak(key, t_from=t_imp)
-        peaks[key], times[key] = v, t
+        peaks[key], times[key] = result.peak(key, t_from=t_imp, t_to=t_end)
+        whole[key], whole_t[key] = result.peak(key, t_from=t_imp)
         pre[key] = result.value_at(key, t_imp)
-    return CrashPeaks(result.scenario, peaks, times, pre, result.status, result.message, result.wall_s)
+    return CrashPeaks(result.scenario, peaks, times, pre, result.status, result.message, result.wall_s, (t_imp, t_end), whole, whole_t)
 
 
 def run_crashes(model, scenarios: dict[str, Scenario]) -> dict[str, SimulationResult]:

@@ -109,7 +109,8 @@ def print_table(summary: dict, stream=None) -> None:
     print(f"  heel-to-toepan distance               {100 * b['heel_gap_m']:8.2f} cm {100 * pb['heel_gap_m']:6.1f} cm", file=w)
     print(f"  steady at 4 s: {b['steady']} (max joint speed {b['max_joint_speed']:.4f}, max CE speed {b['max_ce_speed']:.4f});"
           f" {b['evaluations']} simulations, {b['wall_s']:.1f} s ({b['route']} route)", file=w)
-    print("\nPeak forces after the impact (N)   footwell      paper   ratio", file=w)
+    win = summary["scenarios"]["MN"]["peak_window_s"]
+    print(f"\nPeak forces in the crash phase {win[0]:.3f}-{win[1]:.3f} s (N)   footwell      paper   ratio", file=w)
     for s in ("NM", "MN", "MX"):
         for key, label in (("peak_F_RF_N", "F_RF rearfoot"), ("peak_F_AT_N", "F_AT Achilles"), ("peak_F_AJ_N", "F_AJ ankle joint"), ("peak_F_AJC_N", "F_AJC bone-on-bone")):
             v = summary["scenarios"][s].get(key)
@@ -192,7 +193,7 @@ def reproduce(model, out_dir, route: str = "gradient", seed: int = 2004, quick: 
                                          "sum": float(sum(o.activations.values())), "message": o.message}
                                      for r, o in optima.items()}
     for name, res in results.items():
-        cp = crash_peaks(res)
+        cp = crash_peaks(res, pulse.duration_s)
         d = cp.as_summary(has_muscles=scenarios[name].activations is not None)
         tf = res.outputs["trunk_forward_m"]
         mask = res.t <= 0.2 + 1e-9
