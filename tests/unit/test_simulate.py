@@ -79,7 +79,7 @@ def test_ankle_joint_force_in_static_equilibrium(model):
 def test_compiled_integrators_agree_with_scipy(model, method):
     x0 = design_state(model)
     sc = Scenario(activations={"vasti": 0.2, "gastrocnemius": 0.25}, initial_state=x0, pulse=PULSE, impact_time_s=0.02, end_time_s=0.12,
-                  solver=SolverOptions(method=method, rtol=1e-9, atol=1e-11, output_interval_s=1e-3))
+                  solver=SolverOptions(method=method, rtol=1e-10, atol=1e-12, output_interval_s=1e-3))
     r = simulate(model, sc)
     assert r.success
     inp = make_inputs(model, sc, x0)
