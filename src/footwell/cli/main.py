@@ -1,7 +1,8 @@
 """The `footwell` command line.
 
-    footwell model       print the loaded model and draw it in the vehicle interior
-    footwell reproduce   the paper's braking optimisation, three crashes, table and figures
+    footwell model        print the loaded model and draw it in the vehicle interior
+    footwell reproduce    the paper's braking optimisation, three crashes, table and figures
+    footwell sensitivity  how much each assumption moves each peak
 
 A user's mistake (a bad file, option or value) ends with a message and exit code 2, never a
 traceback; a simulation that fails ends with exit code 3.
@@ -54,12 +55,26 @@ def cmd_model(args) -> int:
     from footwell.simulate import design_state
 
     model = _load(args)
+    if args.markdown:
+        from footwell.model.summary import model_markdown
+
+        print(model_markdown(model))
+        return 0
     print(model_summary(model))
     if args.figure != "none":
         path = check_writable(args.figure, args.overwrite, "--figure")
-        x = design_state(model)
-        model_figure(model, x, path, title="footwell driver in the design posture (start of the static braking simulation)",
-                     annotate=included_angles_deg(x))
+        if args.posture == "braking":
+            from footwell.experiments.braking import optimise_gradient
+            from footwell.experiments.reproduce import GRADIENT_START
+
+            opt = optimise_gradient(model, start=GRADIENT_START)
+            x = opt.evaluation.end_state
+            acts = ", ".join(f"{k} {100 * v:.1f} %" for k, v in opt.activations.items() if v > 5e-4)
+            title = f"Static braking steady state after 4 s (MN: {acts}; F_FF {opt.evaluation.forefoot_force_N:.0f} N, heel gap {100 * opt.evaluation.heel_gap_m:.1f} cm)"
+        else:
+            x = design_state(model)
+            title = "footwell driver in the design posture (start of the static braking simulation)"
+        model_figure(model, x, path, title=title, annotate=included_angles_deg(x))
         print(f"\nfigure: {path}")
     return 0
 
@@ -69,6 +84,22 @@ def cmd_reproduce(args) -> int:
 
     model = _load(args)
     return run_reproduction(model, args)
+
+
+def cmd_sensitivity(args) -> int:
+    from footwell.experiments.reproduce import Progress
+    from footwell.experiments.sensitivity import VARIANTS, markdown_table, sensitivity, write_sensitivity
+    from footwell.io.output import RunDirectory
+
+    model = _load(args)
+    run = RunDirectory(args.out, args.overwrite)
+    variants = VARIANTS if not args.only else [v for v in VARIANTS if v[0] in args.only or v[0] == "baseline"]
+    rows = sensitivity(model, variants, progress=Progress())
+    write_sensitivity(run, rows)
+    run.complete()
+    print(markdown_table(rows))
+    print(f"\nwritten: {args.out}/sensitivity.md, sensitivity.csv, sensitivity.json")
+    return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -84,6 +115,9 @@ def build_parser() -> argparse.ArgumentParser:
     m = sub.add_parser("model", help="print the loaded model and draw it")
     common(m)
     m.add_argument("--figure", default="footwell_model.png", metavar="PATH", help="PNG to draw the model to ('none' to skip)")
+    m.add_argument("--posture", choices=("design", "braking"), default="design",
+                   help="draw the design posture, or the static braking steady state (runs the braking optimisation)")
+    m.add_argument("--markdown", action="store_true", help="print every parameter as Markdown tables (docs/model.md) and exit")
     m.set_defaults(func=cmd_model)
 
     r = sub.add_parser("reproduce", help="reproduce Hardin et al. 2004 (braking optimisation, three crashes)")
@@ -94,11 +128,13 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--quick", action="store_true", help="coarser settings for a fast check (CI)")
     r.add_argument("--sweep", action="store_true", help="also run the activation sweep (peaks against activation level)")
     r.set_defaults(func=cmd_reproduce)
+
+    sn = sub.add_parser("sensitivity", help="peaks under alternative assumptions (pulse, toepan, rearfoot, friction, ...)")
+    common(sn)
+    sn.add_argument("--out", default="footwell-sensitivity", metavar="DIR", help="output directory")
+    sn.add_argument("--only", nargs="*", metavar="VARIANT", help="run only these variants (and the baseline)")
+    sn.set_defaults(func=cmd_sensitivity)
     return p
-
-
-class _Parser(argparse.ArgumentParser):
-    pass
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -237,11 +237,11 @@ def peaks_figure(summary: dict, paper: dict, path):
 def sweep_figure(levels, curves: dict, path, title: str):
     """Peak forces against activation level (``curves``: label -> {series: values})."""
     fig, axes = plt.subplots(1, 3, figsize=(14, 4.2))
-    for ax, (key, label) in zip(axes, (("F_RF_N", "F_RF rearfoot"), ("F_AT_N", "F_AT Achilles"), ("F_AJC_N", "ankle force (F_AJ solid, F_AJC dashed)"))):
+    for ax, (key, label) in zip(axes, (("F_RF_N", "F_RF rearfoot"), ("F_AT_N", "F_AT Achilles"), ("F_AJ_N", "ankle: F_AJ hinge (solid), F_AJC bone-on-bone (dashed)"))):
         for name, c in curves.items():
             line, = ax.plot(100 * np.asarray(levels), c[key], "o-", ms=3, label=name)
-            if key == "F_AJC_N":
-                ax.plot(100 * np.asarray(levels), c["F_AJ_N"], "s--", ms=3, color=line.get_color())
+            if key == "F_AJ_N":
+                ax.plot(100 * np.asarray(levels), c["F_AJC_N"], "s--", ms=3, color=line.get_color())
         ax.set_xlabel("activation (% of maximum)")
         ax.set_ylabel("peak force (N)")
         ax.set_title(label, fontsize=10)

@@ -76,3 +76,41 @@ def model_summary(model) -> str:
     if model.overrides:
         lines.append("Overrides: " + ", ".join(f"{k} = {v}" for k, v in model.overrides.items()))
     return "\n".join(lines)
+
+
+def _fmt(v) -> str:
+    if isinstance(v, float):
+        return f"{v:g}"
+    if isinstance(v, list):
+        if v and isinstance(v[0], dict):
+            return "<br>".join(", ".join(f"{k} {_fmt(x)}" for k, x in row.items()) for row in v)
+        return "[" + ", ".join(_fmt(x) for x in v) + "]"
+    return str(v)
+
+
+def model_markdown(model) -> str:
+    """Every parameter of every file, with its table's source and assumption (for docs/model.md)."""
+    from footwell.model.schema import SPECS
+
+    out = []
+    for kind, spec in SPECS.items():
+        fname = model.files[kind].split("/")[-1]
+        out.append(f"### {kind}: `{fname}`\n")
+        out.append("| table | parameter | value | source; assumption |")
+        out.append("|---|---|---|---|")
+        for table, block in spec.blocks.items():
+            node = model.params[kind]
+            for part in table.split("."):
+                node = node[part]
+            note = node.get("source", "")
+            if "assumption" in node:
+                note += f"; **assumption:** {node['assumption']}"
+            first = True
+            for key in block.fields:
+                if key not in node:
+                    continue
+                cell = note.replace("|", "/") if first else "〃"
+                out.append(f"| `{table}` | `{key}` | {_fmt(node[key])} | {cell} |")
+                first = False
+        out.append("")
+    return "\n".join(out)
