@@ -93,3 +93,14 @@ def test_compiled_integrators_agree_with_scipy(model, method):
 def test_bad_solver_method(model):
     with pytest.raises(ValueError, match="unknown solver method"):
         simulate(model, Scenario(solver=SolverOptions(method="euler")))
+
+
+def test_interior_follows_the_double_integral_of_the_pulse(model):
+    sc = Scenario(activations=None, pulse=PULSE, impact_time_s=0.02, end_time_s=0.2, solver=SolverOptions(output_interval_s=1e-3))
+    r = simulate(model, sc)
+    tau = np.clip(r.t - 0.02, 0.0, None)
+    d_ref = np.interp(tau, PULSE.time_s, PULSE.displacement_m())
+    after = tau > PULSE.duration_s
+    d_ref[after] = PULSE.displacement_m()[-1] + PULSE.velocity_m_per_s()[-1] * (tau[after] - PULSE.duration_s)
+    np.testing.assert_allclose(r.outputs["vehicle_x_m"], d_ref, atol=1e-6)
+    np.testing.assert_allclose(r.outputs["vehicle_vx_m_per_s"][-1], -PULSE.delta_v_m_per_s, rtol=1e-12)

@@ -32,7 +32,10 @@ PAPER = {
         "MN": {"peak_F_RF_N": 1202.0, "peak_F_AT_N": 1430.0, "peak_F_AJ_N": 3327.0},
         "MX": {"peak_F_RF_N": 629.0, "peak_F_AT_N": 6445.0, "peak_F_AJ_N": 10120.0},
     },
+    "note": "pre-impact values are not given numerically (the impact 'resulted in a doubling of tendon force' for MN and MX)",
 }
+for _s in PAPER["scenarios"].values():
+    _s.update({"pre_impact_F_RF_N": None, "pre_impact_F_AT_N": None, "pre_impact_F_AJ_N": None})
 
 #: the gradient route's starting guess: every muscle at 10 % (no knowledge of the answer)
 GRADIENT_START = np.full(len(MUSCLE_NAMES), 0.1)
