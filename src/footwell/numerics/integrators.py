@@ -315,6 +315,7 @@ def ros34pw2(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bou
     h = min(h, h_max)
     jac_age = jac_age_max + 1
     jac_fresh = False
+    n_rej_row = 0
     w_h = -1.0
     steps = 0
     while t < t_end:
@@ -413,6 +414,7 @@ def ros34pw2(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bou
             if bad >= 0:
                 return (NONFINITE_STATE if bad < n else OUT_OF_BOUNDS), iout, t, bad, nfev, nacc, nrej
             jac_fresh = False
+            n_rej_row = 0
             hn = h * min(4.0, max(0.2, fac))
             # keep the factorisation when the step would change only a little
             if abs(hn - h) < 0.2 * h:
@@ -420,7 +422,10 @@ def ros34pw2(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bou
             h = min(hn, h_max)
         else:
             nrej += 1
-            if not jac_fresh:
+            n_rej_row += 1
+            # most rejections come from contacts switching, not from an outdated Jacobian:
+            # refresh it only after repeated rejections
+            if n_rej_row >= 3 and not jac_fresh:
                 jac_age = jac_age_max + 1
             h = h * max(0.2, fac)
     return SUCCESS, iout, t, -1, nfev, nacc, nrej
