@@ -1,0 +1,90 @@
+"""Where the time of one MN crash simulation and of one state-derivative evaluation goes:
+`python benchmarks/profile.py`. Medians of 7 runs after a warm-up."""
+
+from __future__ import annotations
+
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numba
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from footwell.experiments.braking import BrakingTargets, optimise_gradient  # noqa: E402
+from footwell.experiments.crash import crash_scenarios  # noqa: E402
+from footwell.experiments.reproduce import GRADIENT_START  # noqa: E402
+from footwell.model.model import load_model  # noqa: E402
+from footwell.numerics.integrators import dopri5  # noqa: E402
+from footwell.numerics.rhs import evaluate, outputs_along  # noqa: E402
+from footwell.simulate import STATE_BOUNDS, make_inputs, simulate  # noqa: E402
+
+
+def med(fn, n=7):
+    fn()
+    ts = []
+    for _ in range(n):
+        t0 = time.perf_counter()
+        fn()
+        ts.append(time.perf_counter() - t0)
+    return statistics.median(ts)
+
+
+@numba.njit
+def loop(n, t, x, A, inp):
+    dx = np.empty(24)
+    out = np.empty(1)
+    for _ in range(n):
+        evaluate(t, x, A, inp, dx, out, False)
+    return dx[0]
+
+
+def subset(A, mask):
+    i = np.flatnonzero(mask)
+    return A._replace(cp_seg=A.cp_seg[i], cp_xy=np.ascontiguousarray(A.cp_xy[i]), cp_law=A.cp_law[i], cp_region=A.cp_region[i],
+                      cp_surf_lo=A.cp_surf_lo[i], cp_surf_hi=A.cp_surf_hi[i], cp_k=A.cp_k[i], cp_c=A.cp_c[i])
+
+
+def main():
+    model = load_model()
+    A = model.arrays
+    opt = optimise_gradient(model, BrakingTargets(), start=GRADIENT_START)
+    sc = crash_scenarios(model, opt.evaluation.end_state, opt.activations)["MN"]
+    inp = make_inputs(model, sc, sc.initial_state)
+    r = simulate(model, sc)
+    t_out = r.t
+    x_out = np.zeros_like(r.x)
+    atol = np.full(24, sc.solver.atol)
+
+    def integ():
+        dopri5(0.0, sc.initial_state, sc.end_time_s, t_out, A, inp, sc.solver.rtol, atol, 0.0, sc.solver.max_step_s, 10**7, STATE_BOUNDS, x_out)
+
+    total = med(lambda: simulate(model, sc))
+    ti = med(integ)
+    to = med(lambda: outputs_along(t_out, r.x, A, inp))
+    print(f"MN crash simulation (0-0.3 s, {r.stats['nfev']} derivative evaluations, {t_out.size} output samples)")
+    print(f"  total simulate()                {1000 * total:7.1f} ms")
+    print(f"  integration (DOPRI5)            {1000 * ti:7.1f} ms  ({1e6 * ti / r.stats['nfev']:.2f} us per evaluation incl. solver)")
+    print(f"  outputs at the samples          {1000 * to:7.1f} ms")
+    print(f"  Python glue (results, series)   {1000 * (total - ti - to):7.1f} ms")
+    i = int(np.argmin(np.abs(r.t - 0.114)))
+    x, t = r.x[i].copy(), float(r.t[i])
+    n = 20000
+    full = med(lambda: loop(n, t, x, A, inp)) / n
+    none = subset(A, np.zeros(A.cp_seg.size, bool))
+    no_c = med(lambda: loop(n, t, x, none, inp)) / n
+    foot = med(lambda: loop(n, t, x, subset(A, A.cp_law == 0), inp)) / n
+    seat = med(lambda: loop(n, t, x, subset(A, A.cp_law == 1), inp)) / n
+    bare = med(lambda: loop(n, t, x, none._replace(pe_terms=np.zeros((0, 6))), inp._replace(muscles_on=False, belts_on=False))) / n
+    print(f"state derivative at a crash-phase state (t = {t:.3f} s)")
+    print(f"  full                            {1e6 * full:7.2f} us")
+    print(f"  skeleton + gravity only         {1e6 * bare:7.2f} us")
+    print(f"  + muscles, passive, belts       {1e6 * (no_c - bare):7.2f} us")
+    print(f"  + 44 foot points                {1e6 * (foot - no_c):7.2f} us")
+    print(f"  + 62 seat points                {1e6 * (seat - no_c):7.2f} us")
+
+
+if __name__ == "__main__":
+    main()
