@@ -1,0 +1,92 @@
+"""Writers of small crash-test files in the formats footwell reads, with known content.
+
+They make the test fixtures and the example data (``examples/data``): every file they write
+is synthetic and says so in its header. They are also a way to hand a footwell pulse to tools
+that read these formats.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from footwell.io.output import write_text
+from footwell.physics.vehicle_pulse import G0, Pulse
+
+
+def padded_signal(pulse: Pulse, pre_s: float = 0.02, post_s: float = 0.05, bias_g: float = 0.0, noise_g: float = 0.0, seed: int = 0):
+    """Time (s) and acceleration (g, SAE sign) of ``pulse`` with pre-impact and post-pulse samples,
+    a constant bias and seeded white noise, as a test file would hold it."""
+    dt = pulse.dt_s
+    n_pre = int(round(pre_s / dt))
+    n_post = int(round(post_s / dt))
+    a = np.concatenate([np.zeros(n_pre), pulse.accel_m_per_s2, np.zeros(n_post)]) / G0
+    t = (np.arange(a.size) - n_pre) * dt
+    rng = np.random.default_rng(seed)
+    return t, a + bias_g + noise_g * rng.standard_normal(a.size)
+
+
+def write_ev5(directory: Path | str, test_no: int, t: np.ndarray, accel_g: np.ndarray, curve: int = 5, extra_curves: dict | None = None) -> Path:
+    """An NHTSA EV5 ASCII header vNNNNN.EV5 and its channel files vNNNNN.CCC."""
+    d = Path(directory)
+    d.mkdir(parents=True, exist_ok=True)
+    stem = f"v{test_no:05d}"
+    rows = [("1", str(curve), "ACCELEROMETER", "VEHICLE CG", "X - GLOBAL", "G'S", "OK", "NONE", "0.0")]
+    for c, (sen, loc, axis) in (extra_curves or {}).items():
+        rows.append(("1", str(c), sen, loc, axis, "G'S", "OK", "NONE", "0.0"))
+    lines = [
+        "--- TEST ---",
+        "TSTNO|TITLE|TSTTYPD",
+        f"{test_no}|SYNTHETIC TEST FILE WRITTEN BY FOOTWELL (NOT NHTSA DATA)|RESEARCH",
+        "--- VEHICLE ---",
+        "VEHNO|MAKED|MODELD",
+        "1|SYNTHETIC|SYNTHETIC",
+        "--- INSTRUMENTATION ---",
+        "VEHNO|CURNO|SENTYPD|SENLOCD|AXISD|YUNITSD|DASTATD|PREFIL|INIVEL",
+        *["|".join(r) for r in rows],
+        "--- END ---",
+    ]
+    header = d / f"{stem}.EV5"
+    write_text(header, "\n".join(lines) + "\n")
+    body = "\n".join(f"{ti:.6f}\t{ai:.6f}" for ti, ai in zip(t, accel_g)) + "\n"
+    write_text(d / f"{stem}.{curve:03d}", body)
+    for c in (extra_curves or {}):
+        write_text(d / f"{stem}.{c:03d}", "\n".join(f"{ti:.6f}\t{0.1 * ai:.6f}" for ti, ai in zip(t, accel_g)) + "\n")
+    return header
+
+
+def write_isomme(directory: Path | str, test: str, t: np.ndarray, accel_g: np.ndarray, code: str = "10VEHCCG0000ACX0") -> Path:
+    """An ISO-MME test: test.mme, Channel/test.chn and Channel/test.001."""
+    d = Path(directory)
+    (d / "Channel").mkdir(parents=True, exist_ok=True)
+    dt = float(t[1] - t[0])
+    write_text(d / f"{test}.mme", "\n".join([
+        "Data format edition number  :1.6",
+        f"Laboratory test ref. number :{test}",
+        "Title                       :SYNTHETIC TEST WRITTEN BY FOOTWELL (NOT MEASURED DATA)",
+        "Number of channels          :1",
+    ]) + "\n")
+    write_text(d / "Channel" / f"{test}.chn", "\n".join([
+        "Instrumentation standard    :ISO 6487",
+        "Number of channels          :1",
+        f"Name of channel 001         :{code} / vehicle CG acceleration x",
+    ]) + "\n")
+    header = [
+        "Data format edition number  :1.6",
+        f"Name of the channel         :vehicle CG acceleration x",
+        f"Channel code                :{code}",
+        "Unit                        :g",
+        f"Sampling interval           :{dt:.8f}",
+        f"Time of first sample        :{t[0]:.8f}",
+        f"Number of samples           :{t.size}",
+        "Channel frequency class     :NOVALUE",
+    ]
+    write_text(d / "Channel" / f"{test}.001", "\n".join(header + [f"{v:.6f}" for v in accel_g]) + "\n")
+    return d / f"{test}.mme"
+
+
+def write_csv(path: Path | str, t: np.ndarray, accel_g: np.ndarray, time_unit: str = "s") -> Path:
+    f = 1000.0 if time_unit == "ms" else 1.0
+    write_text(path, f"time_{time_unit},accel_g\n" + "\n".join(f"{ti * f:.6f},{ai:.6f}" for ti, ai in zip(t, accel_g)) + "\n")
+    return Path(path)
