@@ -19,7 +19,7 @@ from footwell.experiments.reproduce import GRADIENT_START  # noqa: E402
 from footwell.model.model import load_model  # noqa: E402
 from footwell.numerics.integrators import dopri5  # noqa: E402
 from footwell.numerics.rhs import evaluate, outputs_along  # noqa: E402
-from footwell.simulate import STATE_BOUNDS, make_inputs, simulate  # noqa: E402
+from footwell.simulation import STATE_BOUNDS, make_inputs, simulate  # noqa: E402
 
 
 def med(fn, n=7):

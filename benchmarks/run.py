@@ -94,7 +94,7 @@ def main(argv=None):
     from footwell.experiments.crash import CRASH_SOLVER, crash_scenarios
     from footwell.experiments.reproduce import GRADIENT_START
     from footwell.model.model import load_model
-    from footwell.simulate import design_state, make_inputs, simulate
+    from footwell.simulation import design_state, make_inputs, simulate
 
     model = load_model()
     res = {}

@@ -8,7 +8,7 @@ import pytest
 
 from footwell.numerics.rhs import derivative
 from footwell.physics.vehicle_pulse import analytic_pulse
-from footwell.simulate import Scenario, design_state, make_inputs
+from footwell.simulation import Scenario, design_state, make_inputs
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
 from baseline_numpy import derivative_numpy  # noqa: E402

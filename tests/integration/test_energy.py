@@ -8,7 +8,7 @@ import pytest
 from footwell.model.assembly import LAW_FOOT
 from footwell.numerics.integrators import SUCCESS, dopri5
 from footwell.physics.skeleton_gait2d import frames, mechanical_energy, point_world
-from footwell.simulate import design_state, make_inputs, Scenario
+from footwell.simulation import design_state, make_inputs, Scenario
 
 
 R2D = 180.0 / math.pi

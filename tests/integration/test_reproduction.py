@@ -11,7 +11,7 @@ from footwell.experiments.braking import BRAKING_SOLVER, BrakingTargets, simulat
 from footwell.experiments.crash import CRASH_SOLVER, PEAK_SERIES, crash_peaks, crash_scenarios, default_pulse, run_crashes
 from footwell.experiments.reproduce import reproduce
 from footwell.io.results import TIMESERIES_COLUMNS, read_timeseries_csv
-from footwell.simulate import design_state
+from footwell.simulation import design_state
 
 FILES = ["summary.json", "timeseries_NM.csv", "timeseries_MN.csv", "timeseries_MX.csv", "fig6_rearfoot_force.png",
          "fig7_achilles_force.png", "fig8_ankle_force.png", "fig9_kinematics.png", "fig10_peaks.png"]
@@ -61,7 +61,7 @@ def test_peaks_converge_when_tolerances_tighten_100x(quick_run, model):
         ev = simulate_braking(model, a, design_state(model), BrakingTargets(), BRAKING_SOLVER.tightened(f))
         sc = crash_scenarios(model, ev.end_state, act, pulse=pulse, solver=CRASH_SOLVER.tightened(f))
         res = run_crashes(model, sc)
-        peaks[label] = {n: crash_peaks(r, pulse.duration_s).peaks for n, r in res.items()}
+        peaks[label] = {n: crash_peaks(r, pulse.crash_phase_duration_s).peaks for n, r in res.items()}
     worst = 0.0
     for n in ("NM", "MN", "MX"):
         for k in PEAK_SERIES:

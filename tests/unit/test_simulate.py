@@ -9,7 +9,7 @@ from scipy.integrate import solve_ivp
 
 from footwell.numerics.rhs import NOUT, OUT, derivative, evaluate
 from footwell.physics.vehicle_pulse import analytic_pulse
-from footwell.simulate import Scenario, SolverOptions, design_state, make_inputs, simulate
+from footwell.simulation import Scenario, SolverOptions, design_state, make_inputs, simulate
 
 PULSE = analytic_pulse("half_sine", 0.1, delta_v_m_per_s=35 / 3.6)
 

@@ -3,6 +3,8 @@
     footwell model        print the loaded model and draw it in the vehicle interior
     footwell reproduce    the paper's braking optimisation, three crashes, table and figures
     footwell sensitivity  how much each assumption moves each peak
+    footwell simulate     run one scenario file (your pulse, activations, parameters)
+    footwell pulse        summarise and plot a crash pulse (test file or analytic spec)
 
 A user's mistake (a bad file, option or value) ends with a message and exit code 2, never a
 traceback; a simulation that fails ends with exit code 3.
@@ -52,7 +54,7 @@ def cmd_model(args) -> int:
     from footwell.io.figures import included_angles_deg, model_figure
     from footwell.io.output import check_writable
     from footwell.model.summary import model_summary
-    from footwell.simulate import design_state
+    from footwell.simulation import design_state
 
     model = _load(args)
     if args.markdown:
@@ -102,6 +104,44 @@ def cmd_sensitivity(args) -> int:
     return 0
 
 
+def cmd_simulate(args) -> int:
+    from footwell.experiments.run_scenario import print_result, run_scenario_file
+    from footwell.io.scenario_file import load_scenario
+
+    sf = load_scenario(args.scenario)
+    model = _load(args)
+    summary, result = run_scenario_file(model, sf, args.out, overwrite=args.overwrite, progress=lambda m: print(m, file=sys.stderr))
+    print_result(summary)
+    print(f"\nwritten: {args.out}/summary.json, timeseries.csv and figures")
+    return 0 if result.success else EXIT_FAILED_RUN
+
+
+def cmd_pulse(args) -> int:
+    from footwell.io.output import check_writable
+    from footwell.io.pulse_spec import describe_pulse, parse_pulse_spec, pulse_figure
+
+    src = args.source
+    from pathlib import Path as _P
+
+    if _P(src).exists():
+        from footwell.io.pulse_files import read_pulse
+
+        pulse = read_pulse(src, args.format, channel=args.channel, curve=args.curve, vehicle=args.vehicle, time_unit=args.time_unit,
+                           accel_unit=args.accel_unit, cfc=None if args.cfc == 0 else args.cfc, sign=args.sign)
+    elif ":" in src:
+        pulse = parse_pulse_spec(src, where="pulse specification")
+    else:
+        raise FootwellInputError([Problem(src, "is neither an existing file nor a pulse specification like half_sine:dv=35km/h,duration=100ms")])
+    print(f"{pulse.name}: {describe_pulse(pulse)}")
+    for k, v in pulse.meta.items():
+        print(f"  {k}: {v}")
+    if args.figure != "none":
+        path = check_writable(args.figure, args.overwrite, "--figure")
+        pulse_figure(pulse, path)
+        print(f"figure: {path}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="footwell", description=__doc__.split("\n\n")[0])
     p.add_argument("--version", action="version", version=f"footwell {__version__}")
@@ -134,6 +174,26 @@ def build_parser() -> argparse.ArgumentParser:
     sn.add_argument("--out", default="footwell-sensitivity", metavar="DIR", help="output directory")
     sn.add_argument("--only", nargs="*", metavar="VARIANT", help="run only these variants (and the baseline)")
     sn.set_defaults(func=cmd_sensitivity)
+
+    si = sub.add_parser("simulate", help="run one scenario file")
+    common(si)
+    si.add_argument("scenario", metavar="SCENARIO.toml")
+    si.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    si.set_defaults(func=cmd_simulate)
+
+    pu = sub.add_parser("pulse", help="summarise and plot a crash pulse")
+    pu.add_argument("source", metavar="FILE-or-SPEC", help="an EV5 header, ISO-MME .mme, CSV file, or e.g. half_sine:dv=35km/h,duration=100ms")
+    pu.add_argument("--format", choices=("ev5", "isomme", "csv"), help="file format (default: from the extension)")
+    pu.add_argument("--channel", help="ISO-MME channel code (wildcards ? and *)")
+    pu.add_argument("--curve", type=int, help="EV5 curve number")
+    pu.add_argument("--vehicle", type=int, default=1, help="EV5 vehicle number")
+    pu.add_argument("--time-unit", default="s", choices=("s", "ms"), help="CSV time unit")
+    pu.add_argument("--accel-unit", default="g", choices=("g", "m/s2"), help="CSV acceleration unit")
+    pu.add_argument("--sign", default="sae", choices=("sae", "deceleration_positive"))
+    pu.add_argument("--cfc", type=int, default=60, choices=(0, 60, 180, 600, 1000), help="SAE J211 filter class (0: none)")
+    pu.add_argument("--figure", default="footwell_pulse.png", metavar="PATH", help="PNG of the pulse ('none' to skip)")
+    pu.add_argument("--overwrite", action="store_true")
+    pu.set_defaults(func=cmd_pulse)
     return p
 
 

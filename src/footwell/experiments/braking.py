@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from footwell.model.schema import MUSCLE_NAMES
-from footwell.simulate import STATE_BOUNDS, Scenario, SolverOptions, design_state, make_inputs
+from footwell.simulation import STATE_BOUNDS, Scenario, SolverOptions, design_state, make_inputs
 
 NMUS = len(MUSCLE_NAMES)
 

@@ -16,7 +16,7 @@ import numpy as np
 
 from footwell.model.schema import MUSCLE_NAMES
 from footwell.physics.vehicle_pulse import KMH, Pulse, analytic_pulse
-from footwell.simulate import NQ, Scenario, SimulationResult, SolverOptions, lce_at_see_slack, simulate
+from footwell.simulation import NQ, Scenario, SimulationResult, SolverOptions, lce_at_see_slack, simulate
 
 #: the default crash integrator: explicit Dormand-Prince; the convergence test shows the peaks
 #: do not move when its tolerances are tightened 100x

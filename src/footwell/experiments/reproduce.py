@@ -196,7 +196,7 @@ def reproduce(model, out_dir, route: str = "gradient", seed: int = 2004, quick: 
                                          "sum": float(sum(o.activations.values())), "message": o.message}
                                      for r, o in optima.items()}
     for name, res in results.items():
-        cp = crash_peaks(res, pulse.duration_s)
+        cp = crash_peaks(res, pulse.crash_phase_duration_s)
         d = cp.as_summary(has_muscles=scenarios[name].activations is not None)
         tf = res.outputs["trunk_forward_m"]
         mask = res.t <= 0.2 + 1e-9

@@ -67,7 +67,7 @@ def run_variant(base_model, label, overrides, pulse_changes, baseline_braking=No
         "wall_s": time.perf_counter() - t0,
     }
     for n, r in res.items():
-        pk = crash_peaks(r, pulse.duration_s).peaks
+        pk = crash_peaks(r, pulse.crash_phase_duration_s).peaks
         for k in KEYS:
             row[f"{n}_{k}"] = None if (n == "NM" and k == "F_AT_N") else float(pk[k])
     if progress:

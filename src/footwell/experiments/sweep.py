@@ -15,7 +15,7 @@ import numpy as np
 
 from footwell.experiments.crash import CRASH_SOLVER, crash_peaks, default_pulse
 from footwell.model.schema import MUSCLE_NAMES
-from footwell.simulate import NQ, Scenario, lce_at_see_slack, simulate
+from footwell.simulation import NQ, Scenario, lce_at_see_slack, simulate
 
 FAMILIES = {
     "all six muscles": MUSCLE_NAMES,
@@ -39,7 +39,7 @@ def activation_sweep(model, braking_state, mn_activations=None, levels: int = 11
             sc = Scenario(name=f"{fam} {level:.2f}", activations=act, initial_state=x, pulse=pulse, impact_time_s=t_imp,
                           end_time_s=0.3, solver=replace(CRASH_SOLVER, output_interval_s=2e-4))
             r = simulate(model, sc)
-            cp = crash_peaks(r, pulse.duration_s)
+            cp = crash_peaks(r, pulse.crash_phase_duration_s)
             for k in SERIES:
                 curves[k].append(float(cp.peaks[k]))
             statuses.append(r.status)

@@ -23,9 +23,13 @@ def atomic_write(path: Path | str, write: Callable[[Path], None]) -> Path:
     """Call ``write(tmp_path)`` and rename the temporary file to ``path``."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    # the real suffix stays last, so writers that infer the format from the name still work
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=f".partial{path.suffix}", dir=path.parent)
     os.close(fd)
     tmp_path = Path(tmp)
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp_path, 0o666 & ~umask)  # mkstemp creates 0600; give outputs the usual mode
     try:
         write(tmp_path)
         os.replace(tmp_path, path)

@@ -8,7 +8,7 @@ import numpy as np
 
 from footwell.io.output import write_json, write_text
 from footwell.model.schema import MUSCLE_NAMES
-from footwell.simulate import SimulationResult
+from footwell.simulation import SimulationResult
 
 #: the columns of every timeseries CSV, in order
 TIMESERIES_COLUMNS = (

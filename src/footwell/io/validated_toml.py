@@ -164,7 +164,7 @@ class Spec:
 
 
 _HEADER = re.compile(r"^\s*\[\s*([A-Za-z0-9_.\-]+)\s*\]\s*(#.*)?$")
-_KEY = re.compile(r"^\s*([A-Za-z0-9_\-]+)\s*=")
+_KEY = re.compile(r"^\s*(?:\"([^\"]+)\"|'([^']+)'|([A-Za-z0-9_.\-]+))\s*=")
 
 
 def key_lines(text: str) -> dict[str, int]:
@@ -179,7 +179,8 @@ def key_lines(text: str) -> dict[str, int]:
             continue
         m = _KEY.match(raw)
         if m:
-            name = f"{table}.{m.group(1)}" if table else m.group(1)
+            key = m.group(1) or m.group(2) or m.group(3)
+            name = f"{table}.{key}" if table else key
             lines.setdefault(name, i)
     return lines
 
@@ -256,9 +257,8 @@ def validate(data: dict, spec: Spec, where: str, lines: Mapping[str, int] | None
                 continue
         out: dict[str, Any] = {}
         allowed = set(block.fields) | ({"source", "assumption"} if block.cited else set())
-        sub = {f"{path}.{k}" for k in known_paths}
         for k, v in table.items():
-            if isinstance(v, dict) and f"{path}.{k}" in sub | containers:
+            if isinstance(v, dict) and (f"{path}.{k}" in known_paths or f"{path}.{k}" in containers):
                 continue
             if k not in allowed:
                 problems.append(Problem(where, f"unknown key.{suggest(k, allowed)}", key=f"{path}.{k}", line=lines.get(f"{path}.{k}")))

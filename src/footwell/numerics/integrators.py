@@ -29,7 +29,7 @@ from footwell.numerics.compile import njit
 from footwell.numerics.linalg import lu_factor_inplace, lu_solve_inplace
 from footwell.numerics.rhs import STATUS_OK, evaluate
 
-# termination codes (shared with footwell.simulate)
+# termination codes (shared with footwell.simulation)
 SUCCESS = 0
 MAX_STEPS = 1
 STEP_TOO_SMALL = 2

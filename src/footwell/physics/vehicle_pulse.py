@@ -102,6 +102,16 @@ class Pulse:
         return np.concatenate(([0.0], np.cumsum(step)))
 
     @property
+    def crash_phase_duration_s(self) -> float:
+        """How long the vehicle decelerates: the nominal duration of an idealised shape, or for a
+        measured pulse the time at which 99 % of its largest speed change has accumulated."""
+        if "shape" in self.meta and "duration_s" in self.meta:
+            return float(self.meta["duration_s"])
+        v = np.abs(self.velocity_m_per_s())
+        k = int(np.argmax(v >= 0.99 * v.max())) if v.max() > 0 else v.size - 1
+        return float(k * self.dt_s)
+
+    @property
     def delta_v_m_per_s(self) -> float:
         """Speed lost in the pulse (positive for a frontal deceleration)."""
         return float(-self.velocity_m_per_s()[-1])
@@ -123,6 +133,7 @@ class Pulse:
             "peak_deceleration_g": self.peak_deceleration_m_per_s2 / G0,
             "peak_deceleration_m_per_s2": self.peak_deceleration_m_per_s2,
             "duration_s": self.duration_s,
+            "crash_phase_duration_s": self.crash_phase_duration_s,
             "time_of_peak_s": self.time_of_peak_s,
             **{f"meta_{k}": v for k, v in self.meta.items()},
         }

@@ -1,7 +1,7 @@
 """One simulation: a model and a scenario in, a result object with status and time series out.
 
 >>> from footwell.model.model import load_model
->>> from footwell.simulate import Scenario, simulate
+>>> from footwell.simulation import Scenario, simulate
 >>> model = load_model()
 >>> result = simulate(model, Scenario(activations=None, end_time_s=0.05))
 >>> result.status

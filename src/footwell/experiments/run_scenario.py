@@ -1,0 +1,179 @@
+"""Run a scenario file: `footwell simulate SCENARIO.toml --out DIR`.
+
+Writes DIR/summary.json (the reproduction's per-scenario keys, the injury comparison, the
+pulse, and provenance: footwell version, seed, solver settings, parameter-file hashes),
+DIR/timeseries.csv (the reproduction's columns), force and kinematics figures, and on request
+an animation (GIF) and OpenSim .mot/.sto files.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from footwell import __version__
+from footwell.errors import FootwellInputError, Problem
+from footwell.experiments.braking import BRAKING_SOLVER, BrakingTargets, optimise_gradient, simulate_braking
+from footwell.experiments.crash import CRASH_SOLVER, crash_peaks, default_pulse
+from footwell.experiments.injury import assess, format_assessment
+from footwell.model.schema import MUSCLE_NAMES
+from footwell.physics.vehicle_pulse import G0, KMH, analytic_pulse
+from footwell.simulation import NQ, Scenario, SolverOptions, design_state, lce_at_see_slack, simulate
+
+_OPTIMA: dict = {}
+
+
+def braking_optimum(model):
+    """The static-braking optimum of a model, computed once per process and model."""
+    key = (tuple(sorted(model.sha256.items())), tuple(sorted((k, str(v)) for k, v in model.overrides.items())))
+    if key not in _OPTIMA:
+        from footwell.experiments.reproduce import GRADIENT_START
+
+        _OPTIMA[key] = optimise_gradient(model, BrakingTargets(), start=GRADIENT_START)
+    return _OPTIMA[key]
+
+
+def scenario_pulse(model, sf):
+    p = sf.pulse
+    src = p.get("source", "default")
+    if src == "default":
+        return default_pulse(model)
+    if src == "analytic":
+        dv = p.get("delta_v_km_per_h", -1.0)
+        peak = p.get("peak_g", -1.0)
+        return analytic_pulse(p.get("shape", "half_sine"), p["duration_s"], delta_v_m_per_s=dv * KMH if dv > 0 else None,
+                              peak_m_per_s2=peak * G0 if peak > 0 else None, rise_fraction=p.get("rise_fraction", 0.2))
+    from footwell.io.pulse_files import read_pulse
+
+    bw = p.get("bias_window_s") or None
+    return read_pulse(p["file"], None if p.get("format", "auto") == "auto" else p["format"], channel=p.get("channel") or None,
+                      curve=None if p.get("curve", -1) < 0 else p["curve"], vehicle=p.get("vehicle", 1), time_unit=p.get("time_unit", "s"),
+                      accel_unit=p.get("accel_unit", "g"), cfc=None if p.get("cfc", 60) == 0 else p["cfc"], sign=p.get("sign", "sae"),
+                      bias_window_s=tuple(bw) if bw else None)
+
+
+def build(model, sf):
+    """The Scenario object of a scenario file (runs the braking optimisation when needed)."""
+    opt = None
+    if sf.posture == "braking_optimum" or sf.muscle_mode == "optimised":
+        opt = braking_optimum(model)
+    if sf.muscle_mode == "optimised":
+        acts = dict(opt.activations)
+    elif sf.muscle_mode == "given":
+        acts = dict(sf.activations)
+    else:
+        acts = None
+    if sf.posture == "braking_optimum":
+        x0 = opt.evaluation.end_state.copy()
+    elif sf.posture == "braking":
+        ba = sf.braking_activations or acts or {}
+        ev = simulate_braking(model, np.array([ba.get(m, 0.0) for m in MUSCLE_NAMES]), design_state(model), BrakingTargets(), BRAKING_SOLVER)
+        if not ev.ok:
+            raise FootwellInputError([Problem(str(sf.path), f"the braking simulation for the initial state failed: {ev.message}", key="initial_state")])
+        x0 = ev.end_state.copy()
+    else:
+        x0 = design_state(model)
+    if sf.see_at_slack:
+        x0[2 * NQ :] = lce_at_see_slack(model, x0[:NQ])
+    pulse = scenario_pulse(model, sf)
+    t_imp = model.params["pulse"]["timing"]["impact_time_s"] if sf.impact_time_s is None else sf.impact_time_s
+    sv = sf.solver
+    solver = SolverOptions(method=sv.get("method", CRASH_SOLVER.method), rtol=sv.get("rtol", CRASH_SOLVER.rtol), atol=sv.get("atol", CRASH_SOLVER.atol),
+                           max_step_s=sv.get("max_step_s", CRASH_SOLVER.max_step_s), output_interval_s=sv.get("output_interval_s", CRASH_SOLVER.output_interval_s))
+    if sf.end_time_s <= t_imp:
+        raise FootwellInputError([Problem(str(sf.path), f"end_time_s = {sf.end_time_s} must be after the impact at {t_imp} s", key="timing.end_time_s")])
+    sc = Scenario(name=sf.name, activations=acts, initial_state=x0, pulse=pulse, impact_time_s=t_imp, end_time_s=sf.end_time_s, solver=solver)
+    return sc, opt
+
+
+def result_summary(model, sf, sc, result, pulse, opt, wall_s) -> dict:
+    from footwell.io.results import timeseries_table
+
+    cp = crash_peaks(result, pulse.crash_phase_duration_s)
+    d = cp.as_summary(has_muscles=sc.activations is not None)
+    table = timeseries_table(result)
+    t_imp, t_end = cp.window_s
+    mask = (result.t >= t_imp - 1e-12) & (result.t <= t_end + 1e-12)
+    peaks_for_injury = {k: cp.peaks[k] for k in ("F_RF_N", "F_AJ_N", "F_AJC_N")}
+    if sc.activations is not None:
+        peaks_for_injury["F_AT_N"] = cp.peaks["F_AT_N"]
+    if mask.any():
+        peaks_for_injury["F_foot_r_total_N"] = float(np.max(table["F_foot_r_total_N"][mask]))
+    injuries = assess(peaks_for_injury)
+    tf = result.outputs["trunk_forward_m"]
+    return {
+        "footwell_version": __version__,
+        "seed": sf.seed,
+        "scenario": {"name": sf.name, "description": sf.description, "file": str(sf.path), "muscles": sf.muscle_mode,
+                     "activations": sc.activations, "posture": sf.posture, "see_at_slack": sf.see_at_slack, "impact_time_s": sc.impact_time_s,
+                     "end_time_s": sc.end_time_s},
+        "result": {**d, "max_trunk_forward_m": float(np.max(tf[mask])) if mask.any() else None, "failure_time_s": result.failure_time_s,
+                   "failure_variable": result.failure_variable},
+        "injury_assessment": injuries,
+        "pulse": pulse.summary(),
+        "braking": None if opt is None else {"activations": opt.activations, "forefoot_force_N": opt.evaluation.forefoot_force_N,
+                                             "heel_gap_m": opt.evaluation.heel_gap_m, "evaluations": opt.evaluations, "steady": opt.evaluation.steady},
+        "solver": result.solver,
+        "provenance": model.provenance(),
+        "wall_s": wall_s,
+    }
+
+
+def run_scenario_file(model, sf, out_dir, overwrite=False, progress=print) -> tuple[dict, object]:
+    from footwell.io.exports import write_animation, write_opensim
+    from footwell.io.figures import kinematics_figure, time_history_figure
+    from footwell.io.output import RunDirectory, write_json
+    from footwell.io.results import write_timeseries_csv
+
+    run = RunDirectory(out_dir, overwrite)
+    t0 = time.perf_counter()
+    if sf.parameters:
+        model = model.with_overrides(sf.parameters, where=f"{sf.path} [parameters]")
+    progress(f"scenario {sf.name}: preparing (initial posture '{sf.posture}', muscles '{sf.muscle_mode}')")
+    sc, opt = build(model, sf)
+    progress(f"scenario {sf.name}: simulating to {sc.end_time_s} s, impact at {sc.impact_time_s} s")
+    result = simulate(model, sc)
+    summary = result_summary(model, sf, sc, result, sc.pulse, opt, time.perf_counter() - t0)
+    write_timeseries_csv(run.file("timeseries.csv"), result, header_comment=f"footwell {__version__} simulate {sf.path.name}, scenario {sf.name}, seed {sf.seed}")
+    if sf.outputs.get("figures", True) and result.t.size > 1:
+        rs = {sf.name: result}
+        imp = sc.impact_time_s
+        time_history_figure(rs, "F_RF_N", "external rearfoot force F_RF (N)", f"{sf.name}: rearfoot force", run.file("fig_rearfoot_force.png"), imp)
+        if sc.activations is not None:
+            time_history_figure(rs, "F_AT_N", "Achilles tendon force F_AT (N)", f"{sf.name}: Achilles tendon force", run.file("fig_achilles_force.png"), imp)
+        time_history_figure(rs, "F_AJ_N", "ankle joint force (N)", f"{sf.name}: F_AJ (solid), F_AJC bone-on-bone (dashed)", run.file("fig_ankle_force.png"),
+                            imp, extra_series="F_AJC_N", extra_label="F_AJC")
+        times = tuple(t for t in (imp, imp + 0.04, imp + 0.08, imp + 0.12) if t <= result.t[-1])
+        kinematics_figure(model, rs, times, run.file("fig_kinematics.png"), names=(sf.name,))
+    if sf.outputs.get("opensim"):
+        write_opensim(result, str(run.file(sf.name)))
+    if sf.outputs.get("animation"):
+        progress(f"scenario {sf.name}: animation")
+        write_animation(model, result, run.file(f"{sf.name}_animation.gif"), t_from=max(0.0, sc.impact_time_s - 0.02))
+    write_json(run.file("summary.json"), _clean(summary))
+    if result.success:
+        run.complete()
+    else:
+        run.mark_failed(result.message)
+    return summary, result
+
+
+def _clean(o):
+    from footwell.experiments.reproduce import _clean as c
+
+    return c(o)
+
+
+def print_result(summary: dict) -> None:
+    r = summary["result"]
+    print(f"\nscenario {summary['scenario']['name']}: {r['status']} ({r['message']})")
+    print(f"peaks over the crash phase {r['peak_window_s'][0]:.3f}-{r['peak_window_s'][1]:.3f} s:")
+    for k, label in (("F_RF", "rearfoot F_RF"), ("F_AT", "Achilles tendon F_AT"), ("F_AJ", "ankle hinge F_AJ"), ("F_AJC", "ankle bone-on-bone F_AJC")):
+        v = r.get(f"peak_{k}_N")
+        if v is not None:
+            print(f"  {label:26s} {v:9.0f} N at {r[f'time_of_peak_{k}_s']:.4f} s   (at impact {r[f'pre_impact_{k}_N']:.0f} N)")
+    print(format_assessment(summary["injury_assessment"]))
+
+
+__all__ = ["run_scenario_file", "build", "braking_optimum", "print_result"]

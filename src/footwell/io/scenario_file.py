@@ -1,0 +1,194 @@
+"""Scenario files: one TOML file describes one run of `footwell simulate`.
+
+    [scenario]        name, description, seed
+    [muscles]         mode = "optimised" (the static-braking optimum, the paper's MN),
+                      "given" (activations in [muscles.activations]; key "all" sets all six),
+                      "none" (no muscles, the paper's NM)
+    [initial_state]   posture = "braking_optimum" | "braking" | "design"; see_at_slack (MX);
+                      [initial_state.braking_activations] for posture = "braking"
+    [pulse]           source = "default" | "analytic" | "file"; the shape or the file, its
+                      format, channel, units, sign, CFC filter class and bias window
+    [timing]          impact_time_s, end_time_s
+    [solver]          method, rtol, atol, max_step_s, output_interval_s
+    [parameters]      model parameters overridden by name, e.g. "muscles.vasti.fmax_N" = 8000
+    [outputs]         figures, animation (GIF), opensim (.mot/.sto)
+
+Validated like the parameter files: every problem reported at once with file, line, key, value
+and what is allowed; unknown names get suggestions. Relative paths are relative to the file.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from footwell.errors import FootwellInputError, Problem
+from footwell.io.cfc_filter import CFC_CLASSES
+from footwell.io.pulse_files import FORMATS, SIGNS, TIME_UNITS
+from footwell.io.validated_toml import Block, Flag, Num, Spec, Text, Vec, key_lines, read_toml, validate
+from footwell.model.schema import MUSCLE_NAMES
+from footwell.physics.vehicle_pulse import SHAPES
+
+_act = Num("1", 0.0, 1.0)
+SCENARIO_SPEC = Spec(
+    "scenario",
+    {
+        "scenario": Block({"name": Text(), "description": Text(default=""), "seed": Num("1", 0, 2**31 - 1, integer=True, default=2004)}, cited=False),
+        "muscles": Block({"mode": Text(("optimised", "given", "none"))}, cited=False),
+        "muscles.activations": Block({**{m: Num("1", 0.0, 1.0, default=0.0) for m in MUSCLE_NAMES}, "all": Num("1", 0.0, 1.0, default=-1.0)},
+                                     cited=False, optional=True),
+        "initial_state": Block({"posture": Text(("braking_optimum", "braking", "design"), default="braking_optimum"),
+                                "see_at_slack": Flag(default=False)}, cited=False, optional=True),
+        "initial_state.braking_activations": Block({m: Num("1", 0.0, 1.0, default=0.0) for m in MUSCLE_NAMES}, cited=False, optional=True),
+        "pulse": Block(
+            {
+                "source": Text(("default", "analytic", "file"), default="default"),
+                "shape": Text(SHAPES, default="half_sine"),
+                "delta_v_km_per_h": Num("km/h", 0.0, 300.0, lo_open=True, default=-1.0),
+                "peak_g": Num("g", 0.0, 1000.0, lo_open=True, default=-1.0),
+                "duration_s": Num("s", 0.0, 1.0, lo_open=True, default=-1.0),
+                "rise_fraction": Num("1", 0.0, 0.5, lo_open=True, default=0.2),
+                "file": Text(default=""),
+                "format": Text(FORMATS + ("auto",), default="auto"),
+                "channel": Text(default=""),
+                "curve": Num("1", 0, 999, integer=True, default=-1),
+                "vehicle": Num("1", 1, 9, integer=True, default=1),
+                "time_unit": Text(tuple(TIME_UNITS), default="s"),
+                "accel_unit": Text(("g", "m/s2"), default="g"),
+                "sign": Text(SIGNS, default="sae"),
+                "cfc": Num("1", 0, 1000, integer=True, default=60),
+                "bias_window_s": Vec(2, Num("s", -10.0, 10.0), default=()),
+            },
+            cited=False,
+            optional=True,
+        ),
+        "timing": Block({"impact_time_s": Num("s", 0.0, 10.0, default=-1.0), "end_time_s": Num("s", 0.0, 20.0, lo_open=True, default=0.3)},
+                        cited=False, optional=True),
+        "solver": Block(
+            {
+                "method": Text(("dopri5", "ros34pw2"), default="dopri5"),
+                "rtol": Num("1", 1e-13, 1e-2, default=1e-6),
+                "atol": Num("1", 1e-15, 1e-2, default=1e-8),
+                "max_step_s": Num("s", 1e-7, 1.0, default=1e-3),
+                "output_interval_s": Num("s", 1e-6, 0.1, default=1e-4),
+            },
+            cited=False,
+            optional=True,
+        ),
+        "outputs": Block({"figures": Flag(default=True), "animation": Flag(default=False), "opensim": Flag(default=False)}, cited=False, optional=True),
+    },
+)
+
+
+@dataclass
+class ScenarioFile:
+    """A validated scenario file."""
+
+    path: Path
+    name: str
+    description: str
+    seed: int
+    muscle_mode: str
+    activations: dict | None
+    posture: str
+    see_at_slack: bool
+    braking_activations: dict | None
+    pulse: dict
+    impact_time_s: float | None
+    end_time_s: float
+    solver: dict
+    parameters: dict
+    outputs: dict
+    text: str = field(repr=False, default="")
+
+
+def _flatten(d: dict, prefix: str = "") -> dict:
+    out = {}
+    for k, v in d.items():
+        if isinstance(v, dict):
+            out.update(_flatten(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
+
+
+def load_scenario(path: Path | str) -> ScenarioFile:
+    path = Path(path)
+    data, text = read_toml(path)
+    lines = key_lines(text)
+    params_raw = data.pop("parameters", {})
+    problems: list[Problem] = []
+    if not isinstance(params_raw, dict):
+        problems.append(Problem(str(path), "[parameters] must be a table of NAME = VALUE", line=lines.get("parameters")))
+        params_raw = {}
+    clean, probs = validate(data, SCENARIO_SPEC, str(path), lines)
+    problems.extend(probs)
+    params = _flatten(params_raw)
+    from footwell.model.model import split_name
+
+    for name in params:
+        try:
+            split_name(name)
+        except FootwellInputError as exc:
+            for p in exc.problems:
+                problems.append(Problem(str(path), p.message, key=f"parameters.{name}", line=lines.get(f"parameters.{name}") or lines.get("parameters")))
+    if problems:
+        raise FootwellInputError(problems)
+
+    sc = clean["scenario"]
+    mus = clean["muscles"]
+    mode = mus["mode"]
+    acts = None
+    table = clean.get("muscles", {}).get("activations")
+    if mode == "given":
+        if not table:
+            problems.append(Problem(str(path), "mode = \"given\" needs a [muscles.activations] table (muscle = activation, or all = level)",
+                                    key="muscles.activations", line=lines.get("muscles")))
+        else:
+            level = table.get("all", -1.0)
+            acts = {m: (level if level >= 0 else table.get(m, 0.0)) for m in MUSCLE_NAMES}
+    elif table:
+        problems.append(Problem(str(path), f"[muscles.activations] is only used with mode = \"given\" (mode is {mode!r})", key="muscles.activations",
+                                line=lines.get("muscles.activations")))
+    ini = clean.get("initial_state", {"posture": "braking_optimum", "see_at_slack": False})
+    bract = ini.get("braking_activations")
+    if bract and ini.get("posture") != "braking":
+        problems.append(Problem(str(path), "[initial_state.braking_activations] is only used with posture = \"braking\"", key="initial_state.braking_activations",
+                                line=lines.get("initial_state.braking_activations")))
+    pulse = clean.get("pulse", {"source": "default"})
+    src = pulse.get("source", "default")
+    if src == "analytic":
+        if pulse.get("duration_s", -1.0) < 0:
+            problems.append(Problem(str(path), "an analytic pulse needs duration_s", key="pulse.duration_s", line=lines.get("pulse")))
+        if (pulse.get("delta_v_km_per_h", -1.0) < 0) == (pulse.get("peak_g", -1.0) < 0):
+            problems.append(Problem(str(path), "give exactly one of delta_v_km_per_h and peak_g", key="pulse", line=lines.get("pulse")))
+    if src == "file":
+        f = pulse.get("file", "")
+        if not f:
+            problems.append(Problem(str(path), "source = \"file\" needs file = \"PATH\"", key="pulse.file", line=lines.get("pulse")))
+        else:
+            fp = (path.parent / f) if not Path(f).is_absolute() else Path(f)
+            if not fp.exists():
+                problems.append(Problem(str(path), f"pulse file {fp} not found", key="pulse.file", line=lines.get("pulse.file")))
+            pulse["file"] = str(fp)
+        cfc = pulse.get("cfc", 60)
+        if cfc not in (0,) + CFC_CLASSES:
+            problems.append(Problem(str(path), f"cfc = {cfc} is not a J211 class; allowed: 0 (no filter), {', '.join(map(str, CFC_CLASSES))}",
+                                    key="pulse.cfc", line=lines.get("pulse.cfc")))
+    timing = clean.get("timing", {})
+    imp = timing.get("impact_time_s", -1.0)
+    end = timing.get("end_time_s", 0.3)
+    if imp >= 0 and end <= imp:
+        problems.append(Problem(str(path), f"end_time_s = {end} must be after impact_time_s = {imp}", key="timing.end_time_s", line=lines.get("timing.end_time_s")))
+    if problems:
+        raise FootwellInputError(problems)
+    return ScenarioFile(
+        path=path, name=sc["name"], description=sc.get("description", ""), seed=int(sc.get("seed", 2004)), muscle_mode=mode, activations=acts,
+        posture=ini.get("posture", "braking_optimum"), see_at_slack=bool(ini.get("see_at_slack", False)),
+        braking_activations={m: bract.get(m, 0.0) for m in MUSCLE_NAMES} if bract else None,
+        pulse=pulse, impact_time_s=None if imp < 0 else imp, end_time_s=end, solver=clean.get("solver", {}), parameters=params,
+        outputs=clean.get("outputs", {"figures": True, "animation": False, "opensim": False}), text=text,
+    )
+
+
+__all__ = ["SCENARIO_SPEC", "ScenarioFile", "load_scenario"]
