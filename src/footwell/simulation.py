@@ -38,7 +38,7 @@ class SolverOptions:
     rtol: float = 1e-6
     atol: float = 1e-8
     max_step_s: float = 0.01
-    max_steps: int = 5_000_000
+    max_steps: int = 1_000_000
     output_interval_s: float = 1e-4
     jacobian_reuse: int = 20
 
@@ -235,8 +235,6 @@ def simulate(model, scenario: Scenario) -> SimulationResult:
     x_s = x_out[:n_written]
     out = outputs_along(t_s, x_s, A, inp) if n_written else np.zeros((0, len(OUTPUT_NAMES)))
     wall = time.perf_counter() - wall
-    outputs = {name: out[:, i].copy() for i, name in enumerate(OUTPUT_NAMES)}
-    _add_derived_series(model, scenario, t_s, x_s, outputs)
     failure_var = None
     if bad >= 0:
         failure_var = STATE_NAMES[bad % NX]
@@ -245,6 +243,21 @@ def simulate(model, scenario: Scenario) -> SimulationResult:
         message += f" at t = {t_last:.6f} s"
         if failure_var:
             message += f" ({failure_var} = {_last_bad_value(x_s, bad % NX)})"
+    # non-physical contact: a point deeper in a surface than the parameter file allows
+    lim = model.params["contact"]["penetration_limits"]
+    for col, limit in (("max_penetration_foot_m", lim["foot_m"]), ("max_penetration_seat_m", lim["seat_m"])):
+        k = OUTPUT_NAMES.index(col)
+        over = np.flatnonzero(out[:, k] > limit) if out.shape[0] else np.zeros(0, int)
+        if over.size:
+            i = int(over[0])
+            code = integ.OUT_OF_BOUNDS
+            t_last = float(t_s[i])
+            failure_var = col
+            message = f"contact penetration beyond its physical bound at t = {t_last:.6f} s ({col} = {out[i, k]:.4g} > {limit:g} m)"
+            t_s, x_s, out = t_s[: i + 1], x_s[: i + 1], out[: i + 1]
+            break
+    outputs = {name: out[:, i].copy() for i, name in enumerate(OUTPUT_NAMES)}
+    _add_derived_series(model, scenario, t_s, x_s, outputs)
     return SimulationResult(
         scenario=scenario.name,
         status="success" if code == integ.SUCCESS else "failed",

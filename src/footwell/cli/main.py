@@ -5,6 +5,7 @@
     footwell sensitivity  how much each assumption moves each peak
     footwell simulate     run one scenario file (your pulse, activations, parameters)
     footwell pulse        summarise and plot a crash pulse (test file or analytic spec)
+    footwell stress       many random valid crashes: every one must end cleanly
 
 A user's mistake (a bad file, option or value) ends with a message and exit code 2, never a
 traceback; a simulation that fails ends with exit code 3.
@@ -110,7 +111,8 @@ def cmd_simulate(args) -> int:
 
     sf = load_scenario(args.scenario)
     model = _load(args)
-    summary, result = run_scenario_file(model, sf, args.out, overwrite=args.overwrite, progress=lambda m: print(m, file=sys.stderr))
+    summary, result = run_scenario_file(model, sf, args.out, overwrite=args.overwrite, progress=lambda m: print(m, file=sys.stderr),
+                                        record_timing=not args.no_timing)
     print_result(summary)
     print(f"\nwritten: {args.out}/summary.json, timeseries.csv and figures")
     return 0 if result.success else EXIT_FAILED_RUN
@@ -142,6 +144,26 @@ def cmd_pulse(args) -> int:
     return 0
 
 
+def cmd_stress(args) -> int:
+    from footwell.experiments.reproduce import Progress
+    from footwell.experiments.stress import stress, write_stress
+    from footwell.io.output import RunDirectory
+
+    if args.count < 1:
+        raise FootwellInputError([Problem("option --count", f"{args.count} must be at least 1")])
+    model = _load(args)
+    run = RunDirectory(args.out, args.overwrite)
+    report = stress(model, count=args.count, seed=args.seed, threads=args.threads, progress=Progress())
+    write_stress(run, report)
+    run.complete()
+    print(f"{report['count']} random crashes (seed {report['seed']}): {report['succeeded']} succeeded, {report['failed']} failed with a status,"
+          f" {report['unclear']} succeeded with non-finite outputs")
+    for k, n in report["failure_kinds"].items():
+        print(f"  {n:4d}  {k}")
+    print(f"written: {args.out}/stress.json, stress.csv")
+    return 0 if report["unclear"] == 0 else EXIT_FAILED_RUN
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="footwell", description=__doc__.split("\n\n")[0])
     p.add_argument("--version", action="version", version=f"footwell {__version__}")
@@ -151,6 +173,7 @@ def build_parser() -> argparse.ArgumentParser:
         sp.add_argument("--params", metavar="DIR", help="directory with your own copies of parameter files (default names)")
         sp.add_argument("--set", metavar="NAME=VALUE", action="append", help="override one parameter by name, e.g. muscles.vasti.fmax_N=8000")
         sp.add_argument("--overwrite", action="store_true", help="replace earlier outputs")
+        sp.add_argument("--no-timing", action="store_true", help="write no wall-clock times, so reruns give bit-identical summary.json")
 
     m = sub.add_parser("model", help="print the loaded model and draw it")
     common(m)
@@ -181,6 +204,14 @@ def build_parser() -> argparse.ArgumentParser:
     si.add_argument("--out", required=True, metavar="DIR", help="output directory")
     si.set_defaults(func=cmd_simulate)
 
+    stp = sub.add_parser("stress", help="many random valid crashes; each must end with finite outputs or a clear failure")
+    common(stp)
+    stp.add_argument("--count", type=int, default=100)
+    stp.add_argument("--seed", type=int, default=1)
+    stp.add_argument("--threads", type=int, default=2)
+    stp.add_argument("--out", default="footwell-stress", metavar="DIR")
+    stp.set_defaults(func=cmd_stress)
+
     pu = sub.add_parser("pulse", help="summarise and plot a crash pulse")
     pu.add_argument("source", metavar="FILE-or-SPEC", help="an EV5 header, ISO-MME .mme, CSV file, or e.g. half_sine:dv=35km/h,duration=100ms")
     pu.add_argument("--format", choices=("ev5", "isomme", "csv"), help="file format (default: from the extension)")
@@ -197,7 +228,17 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _on_sigterm(signum, frame):
+    raise KeyboardInterrupt(f"signal {signum}")
+
+
 def main(argv: list[str] | None = None) -> int:
+    import signal
+
+    from footwell.io.output import mark_active_runs_interrupted
+
+    if threading_main():
+        signal.signal(signal.SIGTERM, _on_sigterm)
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
@@ -211,9 +252,17 @@ def main(argv: list[str] | None = None) -> int:
     except FootwellError as exc:
         print(f"footwell: {exc}", file=sys.stderr)
         return EXIT_FAILED_RUN
-    except KeyboardInterrupt:
-        print("footwell: interrupted", file=sys.stderr)
+    except KeyboardInterrupt as exc:
+        why = str(exc) or "Ctrl-C"
+        mark_active_runs_interrupted(f"interrupted ({why})")
+        print(f"footwell: interrupted ({why}); outputs so far are kept and marked incomplete (RUN_INCOMPLETE)", file=sys.stderr)
         return 130
+
+
+def threading_main() -> bool:
+    import threading
+
+    return threading.current_thread() is threading.main_thread()
 
 
 if __name__ == "__main__":

@@ -133,7 +133,7 @@ def print_table(summary: dict, stream=None) -> None:
 
 
 def reproduce(model, out_dir, route: str = "gradient", seed: int = 2004, quick: bool = False, sweep: bool = False,
-              overwrite: bool = False, progress=None) -> dict:
+              overwrite: bool = False, progress=None, record_timing: bool = True) -> dict:
     """Run the whole reproduction and write its files. Returns the summary dict."""
     from footwell.io.figures import kinematics_figure, peaks_figure, time_history_figure
     from footwell.io.output import RunDirectory, write_json
@@ -224,7 +224,9 @@ def reproduce(model, out_dir, route: str = "gradient", seed: int = 2004, quick: 
         sw = activation_sweep(model, ev.end_state, main.activations, levels=6 if quick else 11, progress=progress)
         write_sweep(run, sw)
         summary["sweep"] = {"levels": sw["levels"], "files": ["sweep_activation.csv", "fig11_activation_sweep.png"]}
-    write_json(run.file("summary.json"), _clean(summary))
+    from footwell.io.output import without_timing
+
+    write_json(run.file("summary.json"), _clean(summary if record_timing else without_timing(summary)))
     run.complete()
     progress(f"done: {run.path}")
     return summary
@@ -246,7 +248,8 @@ def _clean(o):
 
 def run_reproduction(model, args) -> int:
     route = {"fast": "gradient"}.get(args.route, args.route)
-    summary = reproduce(model, args.out, route=route, seed=args.seed, quick=args.quick, sweep=args.sweep, overwrite=args.overwrite)
+    summary = reproduce(model, args.out, route=route, seed=args.seed, quick=args.quick, sweep=args.sweep, overwrite=args.overwrite,
+                        record_timing=not args.no_timing)
     print_table(summary)
     print(f"\nwritten: {args.out}/summary.json, timeseries_*.csv, fig6-fig10")
     failed = [k for k, v in summary["scenarios"].items() if v["status"] != "success"]

@@ -120,7 +120,7 @@ def result_summary(model, sf, sc, result, pulse, opt, wall_s) -> dict:
     }
 
 
-def run_scenario_file(model, sf, out_dir, overwrite=False, progress=print) -> tuple[dict, object]:
+def run_scenario_file(model, sf, out_dir, overwrite=False, progress=print, record_timing: bool = True) -> tuple[dict, object]:
     from footwell.io.exports import write_animation, write_opensim
     from footwell.io.figures import kinematics_figure, time_history_figure
     from footwell.io.output import RunDirectory, write_json
@@ -151,7 +151,9 @@ def run_scenario_file(model, sf, out_dir, overwrite=False, progress=print) -> tu
     if sf.outputs.get("animation"):
         progress(f"scenario {sf.name}: animation")
         write_animation(model, result, run.file(f"{sf.name}_animation.gif"), t_from=max(0.0, sc.impact_time_s - 0.02))
-    write_json(run.file("summary.json"), _clean(summary))
+    from footwell.io.output import without_timing
+
+    write_json(run.file("summary.json"), _clean(summary if record_timing else without_timing(summary)))
     if result.success:
         run.complete()
     else:

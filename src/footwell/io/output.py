@@ -63,6 +63,10 @@ def check_writable(path: Path | str, overwrite: bool, option: str = "--out") -> 
     return path
 
 
+#: run directories not yet completed (marked failed if the process is interrupted)
+ACTIVE_RUNS: set = set()
+
+
 class RunDirectory:
     """An output directory for one run: marked incomplete until :meth:`complete` is called."""
 
@@ -70,6 +74,7 @@ class RunDirectory:
         self.path = check_writable(path, overwrite)
         self.path.mkdir(parents=True, exist_ok=True)
         write_text(self.path / MARKER, "This run did not finish; the files here are partial.\n")
+        ACTIVE_RUNS.add(self)
 
     def file(self, name: str) -> Path:
         return self.path / name
@@ -78,6 +83,25 @@ class RunDirectory:
         marker = self.path / MARKER
         if marker.exists():
             marker.unlink()
+        ACTIVE_RUNS.discard(self)
 
     def mark_failed(self, reason: str) -> None:
         write_text(self.path / MARKER, f"This run did not finish: {reason}\nThe files here are partial.\n")
+        ACTIVE_RUNS.discard(self)
+
+
+def mark_active_runs_interrupted(reason: str) -> None:
+    for run in list(ACTIVE_RUNS):
+        try:
+            run.mark_failed(reason)
+        except OSError:
+            pass
+
+
+def without_timing(obj):
+    """A copy of a summary with every wall-clock field set to None (bit-identical reruns)."""
+    if isinstance(obj, dict):
+        return {k: (None if k == "wall_s" else without_timing(v)) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [without_timing(v) for v in obj]
+    return obj

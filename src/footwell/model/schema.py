@@ -123,6 +123,7 @@ CONTACT_BLOCKS = (
         ),
         "foot_contact_regularisation": Block({"velocity_m_per_s": Num("m/s", 0.0, 1.0, lo_open=True)}),
         "foot_contact_points": Block({"rearfoot_fraction_of_length": Num("1", 0.0, 1.0, lo_open=True, hi_open=True)}),
+        "penetration_limits": Block({"foot_m": Num("m", 0.0, 1.0, lo_open=True), "seat_m": Num("m", 0.0, 2.0, lo_open=True)}),
         "seat_pan_contact": Block(
             {
                 "stiffness_N_per_m": Num("N/m", 0.0, 1e9, lo_open=True),

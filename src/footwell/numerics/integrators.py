@@ -37,6 +37,10 @@ RHS_FAILED = 3
 OUT_OF_BOUNDS = 4
 NONFINITE_STATE = 5
 
+#: smallest step (s) before a run is stopped: the model's fastest physical time scales are
+#: ~10 us, so a step of 0.1 ps means the solution is blowing up or the model is broken
+H_MIN = 1e-13
+
 STATUS_TEXT = {
     SUCCESS: "success",
     MAX_STEPS: "maximum number of steps reached",
@@ -149,7 +153,13 @@ def dopri5(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bound
         steps += 1
         if t + 1.01 * h >= t_end:
             h = t_end - t
-        if h < 1e-14 * max(1.0, abs(t)):
+        if h < H_MIN:
+            if t_end - t <= H_MIN:  # reached the end to within H_MIN
+                while iout < nout:
+                    for i in range(n):
+                        x_out[iout, i] = y[i]
+                    iout += 1
+                return SUCCESS, iout, t_end, -1, nfev, nacc, nrej
             return STEP_TOO_SMALL, iout, t, -1, nfev, nacc, nrej
         for i in range(n):
             ytmp[i] = y[i] + h * _A21 * k1[i]
@@ -174,7 +184,7 @@ def dopri5(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bound
             # a failed stage: retry with a smaller step before giving up
             h *= 0.25
             nrej += 1
-            if h < 1e-12:
+            if h < H_MIN:
                 return RHS_FAILED, iout, t, -1, nfev, nacc, nrej
             continue
         for i in range(n):
@@ -324,7 +334,13 @@ def ros34pw2(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bou
         steps += 1
         if t + 1.01 * h >= t_end:
             h = t_end - t
-        if h < 1e-14 * max(1.0, abs(t)):
+        if h < H_MIN:
+            if t_end - t <= H_MIN:  # reached the end to within H_MIN
+                while iout < nout:
+                    for i in range(n):
+                        x_out[iout, i] = y[i]
+                    iout += 1
+                return SUCCESS, iout, t_end, -1, nfev, nacc, nrej
             return STEP_TOO_SMALL, iout, t, -1, nfev, nacc, nrej
         if jac_age > jac_age_max:
             ne = _jacobian_fd(t, y, f0, m, inp, J, ytmp, ftmp, atol)

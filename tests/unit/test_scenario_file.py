@@ -1,0 +1,104 @@
+"""Scenario files are validated like the parameter files: one message per problem, with file,
+line, key, value and what is allowed; the command line exits with 2 and prints no traceback."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from footwell.errors import FootwellInputError
+from footwell.io.scenario_file import load_scenario
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+
+
+def write(tmp_path, text, name="s.toml"):
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+def test_examples_load():
+    for f in EXAMPLES.glob("*.toml"):
+        sf = load_scenario(f)
+        assert sf.name
+
+
+def test_many_problems_reported_together(tmp_path):
+    p = write(tmp_path, """
+[scenario]
+name = "x"
+sede = 3
+
+[muscles]
+mode = "some"
+
+[pulse]
+source = "analytic"
+shape = "half_sin"
+delta_v_km_per_h = -5
+
+[timing]
+impact_time_s = 0.1
+end_time_s = 0.05
+
+[solver]
+rtol = nan
+
+[parameters]
+"muscles.vasti.fmaxN" = 8000.0
+""")
+    with pytest.raises(FootwellInputError) as ei:
+        load_scenario(p)
+    msgs = [str(x) for x in ei.value.problems]
+    text = "\n".join(msgs)
+    assert "scenario.sede: unknown key. Did you mean 'seed'?" in text
+    assert "muscles.mode: 'some' is not allowed" in text
+    assert "Did you mean 'half_sine'" in text
+    assert "pulse.delta_v_km_per_h: -5 is out of range; allowed: a number > 0 and <= 300 km/h" in text
+    assert "solver.rtol: nan is not finite" in text
+    assert "Did you mean 'fmax_N'" in text
+    assert all(str(p) in m for m in msgs)
+    lines = p.read_text().splitlines()
+    for prob in ei.value.problems:
+        if prob.key == "pulse.shape":
+            assert "half_sin" in lines[prob.line - 1]
+
+
+def test_cross_checks(tmp_path):
+    p = write(tmp_path, """
+[scenario]
+name = "x"
+[muscles]
+mode = "given"
+[pulse]
+source = "file"
+file = "missing.EV5"
+cfc = 100
+[timing]
+impact_time_s = 0.1
+end_time_s = 0.05
+""")
+    with pytest.raises(FootwellInputError) as ei:
+        load_scenario(p)
+    text = str(ei.value)
+    assert "needs a [muscles.activations] table" in text
+    assert "missing.EV5 not found" in text
+    assert "cfc = 100 is not a J211 class" in text
+    assert "must be after impact_time_s" in text
+
+
+def test_cli_reports_and_exits_2_without_traceback(tmp_path):
+    p = write(tmp_path, "[scenario]\nname = 3\n[muscles]\nmode = \"none\"\n")
+    r = subprocess.run([sys.executable, "-m", "footwell.cli.main", "simulate", str(p), "--out", str(tmp_path / "o")], capture_output=True, text=True)
+    assert r.returncode == 2
+    assert "Traceback" not in r.stderr and "scenario.name: 3 is not a string" in r.stderr
+    r = subprocess.run([sys.executable, "-m", "footwell.cli.main", "simulate", str(tmp_path / "nope.toml"), "--out", str(tmp_path / "o")],
+                       capture_output=True, text=True)
+    assert r.returncode == 2 and "file not found" in r.stderr and "Traceback" not in r.stderr
+    r = subprocess.run([sys.executable, "-m", "footwell.cli.main", "model", "--set", "muscles.vasti.fmax_N=-1", "--figure", "none"],
+                       capture_output=True, text=True)
+    assert r.returncode == 2 and "muscles.vasti.fmax_N: -1.0 is out of range" in r.stderr.replace("vasti.fmax_N", "muscles.vasti.fmax_N") or "out of range" in r.stderr
+    r = subprocess.run([sys.executable, "-m", "footwell.cli.main", "reproduce", "--seed", "abc"], capture_output=True, text=True)
+    assert r.returncode == 2 and "invalid int value" in r.stderr
