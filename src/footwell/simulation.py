@@ -279,17 +279,13 @@ def _last_bad_value(x_s: np.ndarray, i: int) -> str:
 
 
 def _add_derived_series(model, scenario, t, x, outputs) -> None:
-    """Joint angles in degrees and the HAT centre of mass's forward travel relative to the car."""
+    """Joint angles in degrees and the HAT centre of mass's forward travel relative to the car,
+    from its position at the impact (at the start when there is no crash)."""
     for j, name in enumerate(COORDINATE_NAMES[2:], start=2):
         outputs[f"angle_{name}_deg"] = np.degrees(x[:, j]) if x.size else np.zeros(0)
     if not x.size:
         outputs["trunk_forward_m"] = np.zeros(0)
         return
-    A = model.arrays
-    hx = np.empty(t.size)
-    for i in range(t.size):
-        theta, _, origin, _ = frames(x[i, :NQ], np.zeros(NQ), A.joint_offset)
-        hx[i], _ = point_world(0, A.seg_com[0, 0], A.seg_com[0, 1], theta, origin)
-    rel = hx - outputs["vehicle_x_m"]
+    rel = outputs["hat_com_x_m"] - outputs["vehicle_x_m"]
     t_ref = scenario.impact_time_s if scenario.pulse is not None else t[0]
     outputs["trunk_forward_m"] = rel - float(np.interp(t_ref, t, rel))

@@ -65,7 +65,7 @@ _names += [f"M_muscle_{j}_Nm" for j in ("hip_r", "knee_r", "ankle_r")]
 _names += ["F_ankle_hinge_r_x_N", "F_ankle_hinge_r_y_N", "F_ankle_hinge_l_x_N", "F_ankle_hinge_l_y_N"]
 _names += ["F_RF_N", "F_FF_N", "F_AT_N", "F_AJ_N", "F_AJC_N", "F_RF_l_N", "F_AJ_l_N"]
 _names += ["heel_gap_r_m", "heel_gap_l_m", "max_penetration_foot_m", "max_penetration_seat_m"]
-_names += ["vehicle_x_m", "vehicle_vx_m_per_s", "vehicle_ax_m_per_s2"]
+_names += ["vehicle_x_m", "vehicle_vx_m_per_s", "vehicle_ax_m_per_s2", "hat_com_x_m", "hat_com_y_m"]
 OUTPUT_NAMES = tuple(_names)
 NOUT = len(OUTPUT_NAMES)
 OUT = {n: i for i, n in enumerate(OUTPUT_NAMES)}
@@ -314,6 +314,8 @@ def evaluate(t, x, m, inp, dx, out, want_out):
         out[_O_VEH] = vd
         out[_O_VEH + 1] = vv
         out[_O_VEH + 2] = va
+        out[_O_VEH + 3] = com[0, 0]
+        out[_O_VEH + 4] = com[0, 1]
     return STATUS_OK
 
 

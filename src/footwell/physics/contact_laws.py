@@ -25,8 +25,9 @@ def foot_contact_wright1998(p, pdot, a, b, c, d, e, v_reg):
     """
     if p <= 0.0:
         return 0.0
-    elastic = a * p**b
-    damping = c * p**d * pdot * (pdot * pdot + v_reg * v_reg) ** (0.5 * (e - 1.0))
+    lp = math.log(p)  # p^b and p^d share one logarithm (the law is evaluated at every loaded point)
+    elastic = a * math.exp(b * lp)
+    damping = c * math.exp(d * lp) * pdot * math.exp(0.5 * (e - 1.0) * math.log(pdot * pdot + v_reg * v_reg))
     f = elastic + damping
     return f if f > 0.0 else 0.0
 
