@@ -67,6 +67,34 @@ _D6 = -1453857185.0 / 822651844.0
 _D7 = 69997945.0 / 29380423.0
 
 
+CONTINUE = -1
+
+
+@njit
+def _limit_step(t, t_end, h, steps, max_steps):
+    """Clip the next step to the end of the interval. Returns (CONTINUE or a termination code, h):
+    MAX_STEPS when the budget is spent, SUCCESS when the end is reached to within H_MIN, and
+    STEP_TOO_SMALL when the step has collapsed below H_MIN before the end."""
+    if steps >= max_steps:
+        return MAX_STEPS, h
+    if t + 1.01 * h >= t_end:
+        h = t_end - t
+    if h < H_MIN:
+        return (SUCCESS if t_end - t <= H_MIN else STEP_TOO_SMALL), h
+    return CONTINUE, h
+
+
+@njit
+def _fill_remaining(iout, y, x_out, t_out, t_limit):
+    """Write the state y into the output rows not yet written whose time is <= t_limit;
+    returns the number of rows written so far."""
+    while iout < x_out.shape[0] and t_out[iout] <= t_limit:
+        for i in range(y.shape[0]):
+            x_out[iout, i] = y[i]
+        iout += 1
+    return iout
+
+
 @njit
 def _check_state(x, bounds):
     """-1 if the state is finite and within bounds, else the index of the first bad component
@@ -125,10 +153,7 @@ def dopri5(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bound
     nacc = 0
     nrej = 0
     iout = 0
-    while iout < nout and t_out[iout] <= t0:
-        for i in range(n):
-            x_out[iout, i] = y[i]
-        iout += 1
+    iout = _fill_remaining(iout, y, x_out, t_out, t0)
     if evaluate(t, y, m, inp, k1, dummy, False) != STATUS_OK:
         return RHS_FAILED, iout, t, -1, 1, 0, 0
     nfev += 1
@@ -148,19 +173,13 @@ def dopri5(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bound
     facold = 1e-4
     steps = 0
     while t < t_end:
-        if steps >= max_steps:
-            return MAX_STEPS, iout, t, -1, nfev, nacc, nrej
+        code, h = _limit_step(t, t_end, h, steps, max_steps)
+        if code != CONTINUE:
+            if code == SUCCESS:
+                iout = _fill_remaining(iout, y, x_out, t_out, t_end)
+                t = t_end
+            return code, iout, t, -1, nfev, nacc, nrej
         steps += 1
-        if t + 1.01 * h >= t_end:
-            h = t_end - t
-        if h < H_MIN:
-            if t_end - t <= H_MIN:  # reached the end to within H_MIN
-                while iout < nout:
-                    for i in range(n):
-                        x_out[iout, i] = y[i]
-                    iout += 1
-                return SUCCESS, iout, t_end, -1, nfev, nacc, nrej
-            return STEP_TOO_SMALL, iout, t, -1, nfev, nacc, nrej
         for i in range(n):
             ytmp[i] = y[i] + h * _A21 * k1[i]
         st = evaluate(t + _C2 * h, ytmp, m, inp, k2, dummy, False)
@@ -314,10 +333,7 @@ def ros34pw2(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bou
     nfev = 0
     nacc = 0
     nrej = 0
-    while iout < nout and t_out[iout] <= t0:
-        for i in range(n):
-            x_out[iout, i] = y[i]
-        iout += 1
+    iout = _fill_remaining(iout, y, x_out, t_out, t0)
     if evaluate(t, y, m, inp, f0, dummy, False) != STATUS_OK:
         return RHS_FAILED, iout, t, -1, 1, 0, 0
     nfev += 1
@@ -329,19 +345,13 @@ def ros34pw2(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bou
     w_h = -1.0
     steps = 0
     while t < t_end:
-        if steps >= max_steps:
-            return MAX_STEPS, iout, t, -1, nfev, nacc, nrej
+        code, h = _limit_step(t, t_end, h, steps, max_steps)
+        if code != CONTINUE:
+            if code == SUCCESS:
+                iout = _fill_remaining(iout, y, x_out, t_out, t_end)
+                t = t_end
+            return code, iout, t, -1, nfev, nacc, nrej
         steps += 1
-        if t + 1.01 * h >= t_end:
-            h = t_end - t
-        if h < H_MIN:
-            if t_end - t <= H_MIN:  # reached the end to within H_MIN
-                while iout < nout:
-                    for i in range(n):
-                        x_out[iout, i] = y[i]
-                    iout += 1
-                return SUCCESS, iout, t_end, -1, nfev, nacc, nrej
-            return STEP_TOO_SMALL, iout, t, -1, nfev, nacc, nrej
         if jac_age > jac_age_max:
             ne = _jacobian_fd(t, y, f0, m, inp, J, ytmp, ftmp, atol)
             if ne < 0:
