@@ -140,7 +140,6 @@ def make_inputs(model, scenario: Scenario, x0: np.ndarray):
         np.ascontiguousarray(acc, float),
         np.ascontiguousarray(vel, float),
         np.ascontiguousarray(disp, float),
-        0.0,
     )
 
 

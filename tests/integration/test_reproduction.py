@@ -2,7 +2,6 @@
 every peak changes by less than 1 % when the solver tolerances are tightened 100x."""
 
 import json
-from dataclasses import replace
 
 import numpy as np
 import pytest

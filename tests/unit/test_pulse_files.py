@@ -1,6 +1,5 @@
 """Pulse readers (EV5, ISO-MME, CSV) on small synthetic files with known content."""
 
-import numpy as np
 import pytest
 
 from footwell.errors import FootwellInputError

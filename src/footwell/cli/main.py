@@ -16,7 +16,6 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from pathlib import Path
 
 from footwell import __version__
 from footwell.errors import FootwellError, FootwellInputError, Problem

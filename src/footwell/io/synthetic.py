@@ -74,7 +74,7 @@ def write_isomme(directory: Path | str, test: str, t: np.ndarray, accel_g: np.nd
     ]) + "\n")
     header = [
         "Data format edition number  :1.6",
-        f"Name of the channel         :vehicle CG acceleration x",
+        "Name of the channel         :vehicle CG acceleration x",
         f"Channel code                :{code}",
         "Unit                        :g",
         f"Sampling interval           :{dt:.8f}",

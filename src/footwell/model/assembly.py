@@ -135,7 +135,6 @@ def assemble(model) -> ModelArrays:
 
     c = p["contact"]
     foot_xy, rear = foot_point_coordinates(seg, c)
-    nf = foot_xy.shape[0]
     spp = c["seat_pan_contact_points"]
     nt = c["seat_pan_contact"]["points_per_thigh"]
     along = np.linspace(spp["from_fraction_of_thigh"], spp["to_fraction_of_thigh"], nt) * lt

@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from footwell.errors import FootwellInputError, Problem, suggest
-from footwell.io.validated_toml import Spec, Vec, key_lines, load_validated, validate
+from footwell.io.validated_toml import load_validated, validate
 from footwell.model.schema import DEFAULT_FILES, SPECS
 
 KINDS = tuple(DEFAULT_FILES)
@@ -71,8 +71,7 @@ class Model:
         if problems:
             raise FootwellInputError(problems)
         for kind in touched:
-            flat = _flatten_for_validation(params[kind], SPECS[kind])
-            clean, probs = validate(flat, SPECS[kind], f"{where} (applied to {self.files[kind]})")
+            clean, probs = validate(params[kind], SPECS[kind], f"{where} (applied to {self.files[kind]})")
             problems.extend(probs)
             params[kind] = clean
         if problems:
@@ -112,11 +111,6 @@ class Model:
 
 def _jsonable(v):
     return list(v) if isinstance(v, tuple) else v
-
-
-def _flatten_for_validation(nested: dict, spec: Spec) -> dict:
-    """Rebuild a TOML-like document (tables nested by path) from validated nested params."""
-    return copy.deepcopy(nested)
 
 
 def split_name(name: str, model: Model | None = None) -> tuple[str, str, str]:
@@ -185,9 +179,4 @@ def load_model(
     return model.with_overrides(overrides or {}) if overrides else model
 
 
-def key_lines_of(path: str | Path) -> dict[str, int]:
-    """Line numbers of the keys of a TOML file (for messages that point into it)."""
-    return key_lines(Path(path).read_text(encoding="utf-8"))
-
-
-__all__ = ["Model", "load_model", "parameter_names", "split_name", "default_file", "KINDS", "Vec"]
+__all__ = ["Model", "load_model", "parameter_names", "split_name", "default_file", "KINDS"]

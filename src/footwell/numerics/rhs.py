@@ -33,10 +33,8 @@ from footwell.physics.passive_riener_edrich1999 import riener_edrich_moments
 from footwell.physics.skeleton_gait2d import (
     NQ,
     NSEG,
-    frames,
     frames_cs,
     generalized_forces_from_segment_loads,
-    mass_matrix_and_bias,
     mass_matrix_and_bias_cs,
     point_jacobian,
     point_velocity,
@@ -48,10 +46,8 @@ from footwell.physics.vehicle_pulse import vehicle_motion
 #: numeric inputs of one simulation (activations, switches, belt rest lengths, vehicle motion)
 Inputs = namedtuple(
     "Inputs",
-    ["act", "muscles_on", "belts_on", "belt_rest", "pulse_t0", "pulse_dt", "pulse_a", "pulse_v", "pulse_d", "relax_damping"],
+    ["act", "muscles_on", "belts_on", "belt_rest", "pulse_t0", "pulse_dt", "pulse_a", "pulse_v", "pulse_d"],
 )
-"""``relax_damping`` (1/s) adds the numerical force -zeta M qd that the static-equilibrium solver
-uses to relax the model to rest; it is 0 in every physical simulation."""
 
 # ----- output layout -----
 _names: list[str] = []
@@ -245,12 +241,6 @@ def evaluate(t, x, m, inp, dx, out, want_out):
     rhs = np.empty(NQ)
     for i in range(NQ):
         rhs[i] = Q[i] - C[i]
-    if inp.relax_damping > 0.0:
-        for i in range(NQ):
-            s = 0.0
-            for j in range(NQ):
-                s += M[i, j] * qd[j]
-            rhs[i] -= inp.relax_damping * s
     ok = cholesky_solve_inplace(M, rhs)
     for i in range(NQ):
         dx[i] = qd[i]
@@ -337,37 +327,3 @@ def outputs_along(ts, xs, m, inp):
     for i in range(n):
         evaluate(ts[i], xs[i], m, inp, dx, res[i], True)
     return res
-
-
-@njit
-def static_residual(x, m, inp, res):
-    """Equilibrium residual at the state x with zero velocities: res[0:9] = M qdd (N, N m,
-    the unbalanced generalised forces) and res[9:15] = Fmax (F_SEE - a fL) in N,
-    i.e. the CE force imbalance at zero CE velocity. Returns the status of evaluate."""
-    xs = x.copy()
-    for i in range(NQ, 2 * NQ):
-        xs[i] = 0.0
-    dx = np.empty(NX)
-    out = np.empty(1)
-    st = evaluate(0.0, xs, m, inp, dx, out, False)
-    q = xs[0:NQ]
-    theta, omega, origin, ovel = frames(q, xs[NQ : 2 * NQ], m.joint_offset)
-    M = np.empty((NQ, NQ))
-    C = np.empty(NQ)
-    com = np.empty((NSEG, 2))
-    cb = np.empty((NSEG, 2))
-    mass_matrix_and_bias(theta, omega, origin, m.seg_mass, m.seg_inertia, m.seg_com, M, C, com, cb)
-    for i in range(NQ):
-        s = 0.0
-        for j in range(NQ):
-            s += M[i, j] * dx[NQ + j]
-        res[i] = s
-    for k in range(NMUS):
-        lm = m.mus_lmuscle[k]
-        for jj in range(3):
-            lm -= m.mus_ma[k, jj] * (q[3 + jj] - m.mus_qref[jj])
-        lce = xs[2 * NQ + k]
-        f_see = see_force(lm - lce * m.mus_lceopt[k] - m.mus_lslack[k], m.mus_lslack[k], m.mus_umax, m.mus_k1)
-        g = inp.act[k] * force_length(lce, m.mus_width[k], m.fl_gaussian)
-        res[NQ + k] = (f_see - g) * m.mus_fmax[k] if inp.muscles_on else 0.0
-    return st
