@@ -1,11 +1,9 @@
 """Where the time of one MN crash simulation and of one state-derivative evaluation goes:
-`python benchmarks/profile.py`. Medians of 7 runs after a warm-up."""
+`python benchmarks/profile.py`. Medians of 5 runs after a warm-up."""
 
 from __future__ import annotations
 
-import statistics
 import sys
-import time
 from pathlib import Path
 
 import numba
@@ -13,6 +11,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+from timing import median_time  # noqa: E402
 from footwell.experiments.braking import BrakingTargets, optimise_gradient  # noqa: E402
 from footwell.experiments.crash import crash_scenarios  # noqa: E402
 from footwell.experiments.reproduce import GRADIENT_START  # noqa: E402
@@ -22,14 +21,6 @@ from footwell.numerics.rhs import evaluate, outputs_along  # noqa: E402
 from footwell.simulation import STATE_BOUNDS, make_inputs, simulate  # noqa: E402
 
 
-def med(fn, n=7):
-    fn()
-    ts = []
-    for _ in range(n):
-        t0 = time.perf_counter()
-        fn()
-        ts.append(time.perf_counter() - t0)
-    return statistics.median(ts)
 
 
 @numba.njit
@@ -61,9 +52,9 @@ def main():
     def integ():
         dopri5(0.0, sc.initial_state, sc.end_time_s, t_out, A, inp, sc.solver.rtol, atol, 0.0, sc.solver.max_step_s, 10**7, STATE_BOUNDS, x_out)
 
-    total = med(lambda: simulate(model, sc))
-    ti = med(integ)
-    to = med(lambda: outputs_along(t_out, r.x, A, inp))
+    total = median_time(lambda: simulate(model, sc))
+    ti = median_time(integ)
+    to = median_time(lambda: outputs_along(t_out, r.x, A, inp))
     print(f"MN crash simulation (0-0.3 s, {r.stats['nfev']} derivative evaluations, {t_out.size} output samples)")
     print(f"  total simulate()                {1000 * total:7.1f} ms")
     print(f"  integration (DOPRI5)            {1000 * ti:7.1f} ms  ({1e6 * ti / r.stats['nfev']:.2f} us per evaluation incl. solver)")
@@ -72,12 +63,12 @@ def main():
     i = int(np.argmin(np.abs(r.t - 0.114)))
     x, t = r.x[i].copy(), float(r.t[i])
     n = 20000
-    full = med(lambda: loop(n, t, x, A, inp)) / n
+    full = median_time(lambda: loop(n, t, x, A, inp)) / n
     none = subset(A, np.zeros(A.cp_seg.size, bool))
-    no_c = med(lambda: loop(n, t, x, none, inp)) / n
-    foot = med(lambda: loop(n, t, x, subset(A, A.cp_law == 0), inp)) / n
-    seat = med(lambda: loop(n, t, x, subset(A, A.cp_law == 1), inp)) / n
-    bare = med(lambda: loop(n, t, x, none._replace(pe_terms=np.zeros((0, 6))), inp._replace(muscles_on=False, belts_on=False))) / n
+    no_c = median_time(lambda: loop(n, t, x, none, inp)) / n
+    foot = median_time(lambda: loop(n, t, x, subset(A, A.cp_law == 0), inp)) / n
+    seat = median_time(lambda: loop(n, t, x, subset(A, A.cp_law == 1), inp)) / n
+    bare = median_time(lambda: loop(n, t, x, none._replace(pe_terms=np.zeros((0, 6))), inp._replace(muscles_on=False, belts_on=False))) / n
     print(f"state derivative at a crash-phase state (t = {t:.3f} s)")
     print(f"  full                            {1e6 * full:7.2f} us")
     print(f"  skeleton + gravity only         {1e6 * bare:7.2f} us")

@@ -7,12 +7,11 @@ largest eigenvalues of the state derivative's Jacobian during the MN crash.
 
 from __future__ import annotations
 
-import statistics
-import time
 from dataclasses import replace
 
 import numpy as np
 
+from timing import median_time  # noqa: E402
 from footwell.experiments.braking import BRAKING_SOLVER, BrakingTargets, optimise_gradient, simulate_braking
 from footwell.experiments.crash import CRASH_SOLVER, crash_scenarios
 from footwell.experiments.reproduce import GRADIENT_START
@@ -21,14 +20,6 @@ from footwell.numerics.rhs import derivative
 from footwell.simulation import design_state, make_inputs, simulate
 
 
-def med(fn, n=3):
-    fn()
-    ts = []
-    for _ in range(n):
-        t0 = time.perf_counter()
-        fn()
-        ts.append(time.perf_counter() - t0)
-    return statistics.median(ts)
 
 
 def main():
@@ -38,7 +29,7 @@ def main():
     x0 = design_state(model)
     print("static braking, 4 s:")
     for solver in (BRAKING_SOLVER, replace(BRAKING_SOLVER, method="dopri5", max_step_s=0.01)):
-        ms = 1000 * med(lambda: simulate_braking(model, a, x0, BrakingTargets(), solver))
+        ms = 1000 * median_time(lambda: simulate_braking(model, a, x0, BrakingTargets(), solver), 3)
         sc = crash_scenarios(model, x0, opt.activations)["MN"]
         r = simulate(model, replace(sc, pulse=None, end_time_s=4.0, solver=replace(solver, output_interval_s=0.05)))
         print(f"  {solver.method:9s} rtol {solver.rtol:g}: {ms:7.1f} ms, {r.stats['n_accepted']} accepted and {r.stats['n_rejected']} rejected steps, {r.stats['nfev']} evaluations")
@@ -47,7 +38,7 @@ def main():
     for name in ("MN", "MX"):
         for solver in (CRASH_SOLVER, replace(CRASH_SOLVER, method="ros34pw2", jacobian_reuse=30)):
             s = replace(sc[name], solver=solver)
-            ms = 1000 * med(lambda: simulate(model, s))
+            ms = 1000 * median_time(lambda: simulate(model, s), 3)
             r = simulate(model, s)
             print(f"  {name} {solver.method:9s}: {ms:7.1f} ms, {r.stats['n_accepted']} accepted and {r.stats['n_rejected']} rejected steps, {r.stats['nfev']} evaluations")
     print("DOPRI5 steps on the MN crash at three tolerances:")
