@@ -8,7 +8,6 @@ fig10_peaks.png, and with --sweep: sweep_activation.csv and fig11_activation_swe
 
 from __future__ import annotations
 
-import json
 import sys
 import time
 from dataclasses import replace
@@ -17,8 +16,9 @@ import numpy as np
 
 from footwell import __version__
 from footwell.experiments.braking import BRAKING_SOLVER, BrakingTargets, optimise_annealing, optimise_gradient
-from footwell.experiments.crash import CRASH_SOLVER, crash_peaks, crash_scenarios, default_pulse, run_crashes
+from footwell.experiments.crash import CRASH_SOLVER, crash_peaks, crash_scenarios, default_pulse
 from footwell.model.schema import MUSCLE_NAMES
+from footwell.simulation import simulate
 
 #: Hardin et al. 2004: Results (peak forces, N) and Methods (MN activations)
 PAPER = {
@@ -158,7 +158,7 @@ def reproduce(model, out_dir, route: str = "gradient", seed: int = 2004, quick: 
     results = {}
     for name, sc in scenarios.items():
         progress(f"crash {name}: simulating {sc.start_time_s:.3f}-{sc.end_time_s:.3f} s, impact at {sc.impact_time_s:.3f} s")
-        results[name] = run_crashes(model, {name: sc})[name]
+        results[name] = simulate(model, sc)
         progress(f"  {name}: {results[name].status} ({results[name].stats['nfev']} evaluations, {results[name].wall_s:.2f} s)")
 
     summary = {
@@ -226,24 +226,10 @@ def reproduce(model, out_dir, route: str = "gradient", seed: int = 2004, quick: 
         summary["sweep"] = {"levels": sw["levels"], "files": ["sweep_activation.csv", "fig11_activation_sweep.png"]}
     from footwell.io.output import without_timing
 
-    write_json(run.file("summary.json"), _clean(summary if record_timing else without_timing(summary)))
+    write_json(run.file("summary.json"), summary if record_timing else without_timing(summary))
     run.complete()
     progress(f"done: {run.path}")
     return summary
-
-
-def _clean(o):
-    if isinstance(o, dict):
-        return {k: _clean(v) for k, v in o.items()}
-    if isinstance(o, (list, tuple)):
-        return [_clean(v) for v in o]
-    if isinstance(o, (np.floating, float)):
-        return None if not np.isfinite(o) else float(o)
-    if isinstance(o, np.integer):
-        return int(o)
-    if isinstance(o, np.bool_):
-        return bool(o)
-    return o
 
 
 def run_reproduction(model, args) -> int:
@@ -256,4 +242,4 @@ def run_reproduction(model, args) -> int:
     return 3 if failed else 0
 
 
-__all__ = ["PAPER", "reproduce", "run_reproduction", "print_table", "findings", "json"]
+__all__ = ["PAPER", "reproduce", "run_reproduction", "print_table", "findings"]

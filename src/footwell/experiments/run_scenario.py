@@ -153,18 +153,12 @@ def run_scenario_file(model, sf, out_dir, overwrite=False, progress=print, recor
         write_animation(model, result, run.file(f"{sf.name}_animation.gif"), t_from=max(0.0, sc.impact_time_s - 0.02))
     from footwell.io.output import without_timing
 
-    write_json(run.file("summary.json"), _clean(summary if record_timing else without_timing(summary)))
+    write_json(run.file("summary.json"), summary if record_timing else without_timing(summary))
     if result.success:
         run.complete()
     else:
         run.mark_failed(result.message)
     return summary, result
-
-
-def _clean(o):
-    from footwell.experiments.reproduce import _clean as c
-
-    return c(o)
 
 
 def print_result(summary: dict) -> None:

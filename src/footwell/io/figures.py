@@ -14,6 +14,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.patches import Circle  # noqa: E402
 
+from footwell.io.output import save_figure  # noqa: E402
 from footwell.physics.skeleton_gait2d import frames, point_world  # noqa: E402
 
 SURFACE_COLOR = "0.45"
@@ -30,14 +31,14 @@ def _segment_points(A, x):
     def P(s, lx, ly):
         return np.array(point_world(s, lx, ly, theta, origin))
 
-    return theta, origin, P
+    return origin, P
 
 
 def draw_driver(ax, model, x, vehicle_dx: float = 0.0, *, show_points: bool = True, show_muscles: bool = True,
                 show_belts: bool = True, body_color: str | None = None, label: str | None = None, alpha: float = 1.0):
     """Draw the interior (displaced by ``vehicle_dx``) and the driver in state ``x``."""
     A = model.arrays
-    theta, origin, P = _segment_points(A, x)
+    origin, P = _segment_points(A, x)
     for s in A.surfaces:
         ax.plot([s[0] + vehicle_dx, s[2] + vehicle_dx], [s[1], s[3]], "-", color=SURFACE_COLOR, lw=4, solid_capstyle="round", alpha=alpha, zorder=1)
     body = model.params["body"]
@@ -119,7 +120,7 @@ def model_figure(model, x, path, title: str | None = None, annotate: dict | None
     ax.plot([], [], ".", color="k", label="other contact points")
     ax.legend(loc="lower left", fontsize=8, framealpha=0.9)
     fig.tight_layout()
-    fig.savefig(path, dpi=130)
+    save_figure(fig, path)
     plt.close(fig)
     return path
 
@@ -172,8 +173,6 @@ def time_history_figure(results: dict, series: str, ylabel: str, title: str, pat
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="upper left")
     fig.tight_layout()
-    from footwell.io.output import save_figure
-
     save_figure(fig, path)
     plt.close(fig)
 
@@ -199,8 +198,6 @@ def kinematics_figure(model, results: dict, times: tuple, path, names: tuple = (
             k += 1
     fig.suptitle("Kinematics in the vehicle (impact at the first instant)", fontsize=10)
     fig.tight_layout()
-    from footwell.io.output import save_figure
-
     save_figure(fig, path)
     plt.close(fig)
 
@@ -228,8 +225,6 @@ def peaks_figure(summary: dict, paper: dict, path):
         ax.grid(axis="y", alpha=0.3)
     axes[0].legend(fontsize=8)
     fig.tight_layout()
-    from footwell.io.output import save_figure
-
     save_figure(fig, path)
     plt.close(fig)
 
@@ -249,7 +244,5 @@ def sweep_figure(levels, curves: dict, path, title: str):
     axes[0].legend(fontsize=8)
     fig.suptitle(title, fontsize=10)
     fig.tight_layout()
-    from footwell.io.output import save_figure
-
     save_figure(fig, path)
     plt.close(fig)

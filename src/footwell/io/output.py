@@ -43,8 +43,29 @@ def write_text(path: Path | str, text: str) -> Path:
     return atomic_write(path, lambda p: p.write_text(text, encoding="utf-8"))
 
 
+def json_safe(obj):
+    """Numpy scalars to Python numbers, tuples to lists, NaN and Inf to None (JSON has neither)."""
+    import math
+
+    import numpy as np
+
+    if isinstance(obj, dict):
+        return {k: json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [json_safe(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return json_safe(obj.tolist())
+    if isinstance(obj, (np.bool_, bool)):
+        return bool(obj)
+    if isinstance(obj, np.integer):
+        return int(obj)
+    if isinstance(obj, (np.floating, float)):
+        return float(obj) if math.isfinite(obj) else None
+    return obj
+
+
 def write_json(path: Path | str, data) -> Path:
-    return write_text(path, json.dumps(data, indent=2, sort_keys=False, allow_nan=False) + "\n")
+    return write_text(path, json.dumps(json_safe(data), indent=2, sort_keys=False, allow_nan=False) + "\n")
 
 
 def save_figure(fig, path: Path | str, dpi: int = 130) -> Path:

@@ -6,7 +6,7 @@ import io
 
 import numpy as np
 
-from footwell.io.output import write_json, write_text
+from footwell.io.output import write_text
 from footwell.model.schema import MUSCLE_NAMES
 from footwell.simulation import SimulationResult
 
@@ -59,4 +59,4 @@ def read_timeseries_csv(path) -> dict[str, np.ndarray]:
     return {c: data[:, i] for i, c in enumerate(cols)}
 
 
-__all__ = ["TIMESERIES_COLUMNS", "timeseries_table", "write_timeseries_csv", "read_timeseries_csv", "write_json"]
+__all__ = ["TIMESERIES_COLUMNS", "timeseries_table", "write_timeseries_csv", "read_timeseries_csv"]
