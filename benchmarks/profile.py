@@ -17,7 +17,7 @@ from footwell.experiments.crash import crash_scenarios  # noqa: E402
 from footwell.experiments.reproduce import GRADIENT_START  # noqa: E402
 from footwell.model.model import load_model  # noqa: E402
 from footwell.numerics.integrators import dopri5  # noqa: E402
-from footwell.numerics.rhs import evaluate, outputs_along  # noqa: E402
+from footwell.numerics.rhs import evaluate, new_workspace, outputs_along  # noqa: E402
 from footwell.simulation import STATE_BOUNDS, make_inputs, simulate  # noqa: E402
 
 
@@ -26,9 +26,10 @@ from footwell.simulation import STATE_BOUNDS, make_inputs, simulate  # noqa: E40
 @numba.njit
 def loop(n, t, x, A, inp):
     dx = np.empty(24)
+    ws = new_workspace()
     out = np.empty(1)
     for _ in range(n):
-        evaluate(t, x, A, inp, dx, out, False)
+        evaluate(t, x, A, inp, ws, dx, out, False)
     return dx[0]
 
 

@@ -42,15 +42,16 @@ TARGETS = {
 def rhs_loop():
     import numba
 
-    from footwell.numerics.rhs import evaluate
+    from footwell.numerics.rhs import evaluate, new_workspace
 
     @numba.njit(cache=False)
     def loop(n, t, x, A, inp):
         dx = np.empty(x.shape[0])
         out = np.empty(1)
+        ws = new_workspace()
         s = 0.0
         for _ in range(n):
-            evaluate(t, x, A, inp, dx, out, False)
+            evaluate(t, x, A, inp, ws, dx, out, False)
             s += dx[10]
         return s
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from footwell.numerics.rhs import NOUT, OUT, derivative, evaluate
+from footwell.numerics.rhs import NOUT, OUT, derivative, evaluate, new_workspace
 from footwell.physics.vehicle_pulse import analytic_pulse
 from footwell.simulation import Scenario, SolverOptions, design_state, make_inputs, simulate
 
@@ -37,17 +37,17 @@ def test_contact_forces_follow_the_moving_interior(model):
     sc = Scenario(activations={"vasti": 0.2, "gastrocnemius": 0.2}, initial_state=x, pulse=PULSE, impact_time_s=0.0)
     inp = make_inputs(model, sc, x)
     dx0, out0 = np.zeros(24), np.zeros(NOUT)
-    evaluate(-1.0, x, A, inp, dx0, out0, True)  # before the impact: interior at rest
+    evaluate(-1.0, x, A, inp, new_workspace(), dx0, out0, True)  # before the impact: interior at rest
     t = 0.05
     out1, dx1 = np.zeros(NOUT), np.zeros(24)
-    evaluate(t, x, A, inp, dx1, out1, True)
+    evaluate(t, x, A, inp, new_workspace(), dx1, out1, True)
     d, v = out1[OUT["vehicle_x_m"]], out1[OUT["vehicle_vx_m_per_s"]]
     assert d < -0.05 and v < -3.0
     y = x.copy()
     y[0] += d
     y[9] += v
     dx2, out2 = np.zeros(24), np.zeros(NOUT)
-    evaluate(t, y, A, inp, dx2, out2, True)
+    evaluate(t, y, A, inp, new_workspace(), dx2, out2, True)
     for name in ("rearfoot_l_Fx_N", "forefoot_r_Fn_N", "seat_pan_r_Fy_N", "seat_back_Fn_N", "F_AJ_N"):
         assert out2[OUT[name]] == pytest.approx(out0[OUT[name]], rel=1e-9, abs=1e-9)
     # the accelerations are the same too (Galilean invariance of the contacts)

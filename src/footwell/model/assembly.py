@@ -34,7 +34,7 @@ ModelArrays = namedtuple(
         "pe_terms", "pe_const",
         # contact points
         "cp_seg", "cp_xy", "cp_law", "cp_region", "cp_surf_lo", "cp_surf_hi", "cp_k", "cp_c",
-        "foot_law", "surfaces", "mu", "v_friction",
+        "foot_law", "surfaces", "surf_frame", "mu", "v_friction",
         # belts (0 lap, 1 shoulder)
         "belt_anchor", "belt_attach", "belt_strain_at_ref", "belt_ref_force",
     ],
@@ -115,6 +115,13 @@ def foot_point_coordinates(seg: dict, contact: dict) -> tuple[np.ndarray, np.nda
     return np.column_stack([x, np.full(n, hy)]), rear
 
 
+def surface_frames(surfaces: np.ndarray) -> np.ndarray:
+    """Unit tangent (x, y) and length (m) of every surface line segment, (n, 3)."""
+    d = surfaces[:, 2:4] - surfaces[:, 0:2]
+    length = np.hypot(d[:, 0], d[:, 1])
+    return np.column_stack([d / length[:, None], length])
+
+
 def assemble(model) -> ModelArrays:
     """Build the :data:`ModelArrays` of a validated model."""
     p = model.params
@@ -167,6 +174,7 @@ def assemble(model) -> ModelArrays:
     pe_terms, pe_const = pack_terms(p["passive"])
     v = p["vehicle"]
     belts = c["belts"]
+    surfaces = interior_surfaces(v)
     return ModelArrays(
         seg_mass=seg_mass,
         seg_inertia=seg_inertia,
@@ -198,7 +206,8 @@ def assemble(model) -> ModelArrays:
         cp_k=np.array(k, dtype=np.float64),
         cp_c=np.array(cc, dtype=np.float64),
         foot_law=np.array([fc["a_N_per_m_b"], fc["b"], fc["c_N"], fc["d"], fc["e"], c["foot_contact_regularisation"]["velocity_m_per_s"]]),
-        surfaces=interior_surfaces(v),
+        surfaces=surfaces,
+        surf_frame=surface_frames(surfaces),
         mu=float(c["friction"]["coefficient"]),
         v_friction=float(c["friction_smoothing"]["velocity_m_per_s"]),
         belt_anchor=np.array([v["belt_anchors"]["lap_xy_m"], v["belt_anchors"]["shoulder_xy_m"]], dtype=np.float64),

@@ -10,3 +10,15 @@ import numba
 
 #: Decorator for every compiled kernel: no Python objects, cached, GIL released.
 njit = numba.njit(cache=True, nogil=True, fastmath=False, error_model="numpy")
+
+#: Decorator for the small helpers the state derivative calls in its loops: inlined into the
+#: caller by numba itself, so the arrays they take need no reference counting per call
+#: (measured: about a third of an evaluation went to reference counting before).
+njit_inline = numba.njit(cache=True, nogil=True, fastmath=False, error_model="numpy", inline="always")
+
+#: Decorator for the state derivative itself, which allocates nothing (its scratch arrays come
+#: in a Workspace): compiled without numba's reference-counting runtime, so that reading the
+#: ~50 arrays of its model, input and workspace tuples costs no atomic increments and
+#: decrements (measured: about 0.8 us of a 2.6 us evaluation). Such a function must not
+#: create arrays; numba refuses to compile it if it does.
+njit_noalloc = numba.njit(cache=True, nogil=True, fastmath=False, error_model="numpy", _nrt=False)

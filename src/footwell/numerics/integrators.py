@@ -27,7 +27,7 @@ import numpy as np
 
 from footwell.numerics.compile import njit
 from footwell.numerics.linalg import lu_factor_inplace, lu_solve_inplace
-from footwell.numerics.rhs import STATUS_OK, evaluate
+from footwell.numerics.rhs import STATUS_OK, evaluate, new_workspace
 
 # termination codes (shared with footwell.simulation)
 SUCCESS = 0
@@ -132,6 +132,7 @@ def dopri5(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bound
     n = x0.shape[0]
     nout = t_out.shape[0]
     dummy = np.empty(1)
+    ws = new_workspace()
     y = x0.copy()
     y1 = np.empty(n)
     ytmp = np.empty(n)
@@ -154,7 +155,7 @@ def dopri5(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bound
     nrej = 0
     iout = 0
     iout = _fill_remaining(iout, y, x_out, t_out, t0)
-    if evaluate(t, y, m, inp, k1, dummy, False) != STATUS_OK:
+    if evaluate(t, y, m, inp, ws, k1, dummy, False) != STATUS_OK:
         return RHS_FAILED, iout, t, -1, 1, 0, 0
     nfev += 1
     # initial step (Hairer's heuristic, simplified)
@@ -182,22 +183,22 @@ def dopri5(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bound
         steps += 1
         for i in range(n):
             ytmp[i] = y[i] + h * _A21 * k1[i]
-        st = evaluate(t + _C2 * h, ytmp, m, inp, k2, dummy, False)
+        st = evaluate(t + _C2 * h, ytmp, m, inp, ws, k2, dummy, False)
         for i in range(n):
             ytmp[i] = y[i] + h * (_A31 * k1[i] + _A32 * k2[i])
-        st |= evaluate(t + _C3 * h, ytmp, m, inp, k3, dummy, False)
+        st |= evaluate(t + _C3 * h, ytmp, m, inp, ws, k3, dummy, False)
         for i in range(n):
             ytmp[i] = y[i] + h * (_A41 * k1[i] + _A42 * k2[i] + _A43 * k3[i])
-        st |= evaluate(t + _C4 * h, ytmp, m, inp, k4, dummy, False)
+        st |= evaluate(t + _C4 * h, ytmp, m, inp, ws, k4, dummy, False)
         for i in range(n):
             ytmp[i] = y[i] + h * (_A51 * k1[i] + _A52 * k2[i] + _A53 * k3[i] + _A54 * k4[i])
-        st |= evaluate(t + _C5 * h, ytmp, m, inp, k5, dummy, False)
+        st |= evaluate(t + _C5 * h, ytmp, m, inp, ws, k5, dummy, False)
         for i in range(n):
             ytmp[i] = y[i] + h * (_A61 * k1[i] + _A62 * k2[i] + _A63 * k3[i] + _A64 * k4[i] + _A65 * k5[i])
-        st |= evaluate(t + h, ytmp, m, inp, k6, dummy, False)
+        st |= evaluate(t + h, ytmp, m, inp, ws, k6, dummy, False)
         for i in range(n):
             y1[i] = y[i] + h * (_A71 * k1[i] + _A73 * k3[i] + _A74 * k4[i] + _A75 * k5[i] + _A76 * k6[i])
-        st |= evaluate(t + h, y1, m, inp, k7, dummy, False)
+        st |= evaluate(t + h, y1, m, inp, ws, k7, dummy, False)
         nfev += 6
         if st != STATUS_OK:
             # a failed stage: retry with a smaller step before giving up
@@ -258,12 +259,13 @@ def _jacobian_fd(t, y, f0, m, inp, J, ytmp, ftmp, atol):
     """Forward-difference Jacobian df/dx; returns the number of evaluations (or -1 on failure)."""
     n = y.shape[0]
     dummy = np.empty(1)
+    ws = new_workspace()
     for i in range(n):
         ytmp[i] = y[i]
     for j in range(n):
         dj = math.sqrt(2.2e-16) * max(abs(y[j]), 1e3 * atol[j], 1e-6)
         ytmp[j] = y[j] + dj
-        if evaluate(t, ytmp, m, inp, ftmp, dummy, False) != STATUS_OK:
+        if evaluate(t, ytmp, m, inp, ws, ftmp, dummy, False) != STATUS_OK:
             return -1
         for i in range(n):
             J[i, j] = (ftmp[i] - f0[i]) / dj
@@ -309,6 +311,7 @@ def ros34pw2(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bou
     n = x0.shape[0]
     nout = t_out.shape[0]
     dummy = np.empty(1)
+    ws = new_workspace()
     gam = _RW_GAMMA
     aT = RW_A_T
     cT = RW_C_T
@@ -334,7 +337,7 @@ def ros34pw2(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bou
     nacc = 0
     nrej = 0
     iout = _fill_remaining(iout, y, x_out, t_out, t0)
-    if evaluate(t, y, m, inp, f0, dummy, False) != STATUS_OK:
+    if evaluate(t, y, m, inp, ws, f0, dummy, False) != STATUS_OK:
         return RHS_FAILED, iout, t, -1, 1, 0, 0
     nfev += 1
     h = h0 if h0 > 0.0 else 1e-4
@@ -358,7 +361,7 @@ def ros34pw2(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bou
                 return RHS_FAILED, iout, t, -1, nfev, nacc, nrej
             nfev += ne
             dt_fd = math.sqrt(2.2e-16) * max(abs(t), 1e-3)
-            if evaluate(t + dt_fd, y, m, inp, ftmp, dummy, False) != STATUS_OK:
+            if evaluate(t + dt_fd, y, m, inp, ws, ftmp, dummy, False) != STATUS_OK:
                 return RHS_FAILED, iout, t, -1, nfev, nacc, nrej
             nfev += 1
             for i in range(n):
@@ -385,7 +388,7 @@ def ros34pw2(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bou
                     for j in range(s):
                         acc += aT[s, j] * U[j, i]
                     ytmp[i] = acc
-                st |= evaluate(t + alpha[s] * h, ytmp, m, inp, fs, dummy, False)
+                st |= evaluate(t + alpha[s] * h, ytmp, m, inp, ws, fs, dummy, False)
                 nfev += 1
             for i in range(n):
                 acc = fs[i] + grow[s] * h * T[i]
@@ -416,7 +419,7 @@ def ros34pw2(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bou
             continue
         fac = 0.9 * (1.0 / max(e, 1e-10)) ** (1.0 / 3.0)
         if e <= 1.0:
-            if evaluate(t + h, ynew, m, inp, f1, dummy, False) != STATUS_OK:
+            if evaluate(t + h, ynew, m, inp, ws, f1, dummy, False) != STATUS_OK:
                 h *= 0.25
                 nrej += 1
                 continue

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import math
 
-from footwell.numerics.compile import njit
+from footwell.numerics.compile import njit, njit_inline
 
 
-@njit
+@njit_inline
 def cholesky_solve_inplace(A, b):
     """Solve A x = b for symmetric positive definite A; A is overwritten by its Cholesky factor
     and b by x. Returns False (and leaves garbage) if A is not positive definite."""

@@ -20,7 +20,7 @@ import numpy as np
 from footwell.model.assembly import LAW_FOOT, REGIONS
 from footwell.model.layout import NMUS, NX, STATE_NAMES  # noqa: F401 (re-exported)
 from footwell.model.schema import MUSCLE_NAMES
-from footwell.numerics.compile import njit
+from footwell.numerics.compile import njit, njit_noalloc
 from footwell.numerics.linalg import cholesky_solve_inplace
 from footwell.physics.contact_laws import (
     belt_tension,
@@ -33,7 +33,7 @@ from footwell.physics.passive_riener_edrich1999 import riener_edrich_moments
 from footwell.physics.skeleton_gait2d import (
     NQ,
     NSEG,
-    frames_cs,
+    frames_cs_into,
     generalized_forces_from_segment_loads,
     mass_matrix_and_bias_cs,
     point_jacobian,
@@ -81,70 +81,96 @@ STATUS_OK = 0
 STATUS_SINGULAR = 1
 STATUS_NONFINITE = 2
 
+#: caller-owned scratch arrays of one evaluation, so that :func:`evaluate` allocates nothing
+#: (one allocation costs about as much as 50 floating-point operations here). Not shared
+#: between threads: every integration and every output pass makes its own.
+Workspace = namedtuple(
+    "Workspace",
+    ["theta", "omega", "origin", "ovel", "cs", "sn", "M", "C", "com", "com_bias", "seg_f", "seg_mo", "Q", "acc", "crba", "jac"],
+)
+
 
 @njit
-def evaluate(t, x, m, inp, dx, out, want_out):
+def new_workspace():
+    """A fresh :data:`Workspace`."""
+    return Workspace(
+        np.empty(NSEG), np.empty(NSEG), np.empty((NSEG, 2)), np.empty((NSEG, 2)), np.empty(NSEG), np.empty(NSEG),
+        np.empty((NQ, NQ)), np.empty(NQ), np.empty((NSEG, 2)), np.empty((NSEG, 2)), np.empty((NSEG, 2)), np.empty(NSEG),
+        np.empty(NQ), np.empty(NQ), np.empty((9, NSEG)), np.empty((2, NQ)),
+    )
+
+
+@njit_noalloc
+def evaluate(t, x, m, inp, ws, dx, out, want_out):
     """Write dx/dt into ``dx`` (24,) and, if ``want_out``, the outputs into ``out`` (NOUT,).
 
-    ``m`` is a :data:`~footwell.model.assembly.ModelArrays`, ``inp`` an :data:`Inputs`.
+    ``m`` is a :data:`~footwell.model.assembly.ModelArrays`, ``inp`` an :data:`Inputs`, ``ws``
+    a :data:`Workspace` (from :func:`new_workspace`).
     Returns STATUS_OK, STATUS_SINGULAR (mass matrix not positive definite) or STATUS_NONFINITE.
     """
     q = x[0:NQ]
     qd = x[NQ : 2 * NQ]
-    theta, omega, origin, ovel, cs, sn = frames_cs(q, qd, m.joint_offset)
-    M = np.empty((NQ, NQ))
-    C = np.empty(NQ)
-    com = np.empty((NSEG, 2))
-    com_bias = np.empty((NSEG, 2))
-    mass_matrix_and_bias_cs(cs, sn, omega, origin, m.seg_mass, m.seg_inertia, m.seg_com, M, C, com, com_bias)
+    omega = ws.omega
+    origin = ws.origin
+    ovel = ws.ovel
+    cs = ws.cs
+    sn = ws.sn
+    frames_cs_into(q, qd, m.joint_offset, ws.theta, omega, origin, ovel, cs, sn)
+    M = ws.M
+    C = ws.C
+    com = ws.com
+    com_bias = ws.com_bias
+    mass_matrix_and_bias_cs(cs, sn, omega, origin, m.seg_mass, m.seg_inertia, m.seg_com, M, C, com, com_bias, ws.crba)
 
-    seg_f = np.zeros((NSEG, 2))
-    seg_mo = np.zeros(NSEG)
+    seg_f = ws.seg_f
+    seg_mo = ws.seg_mo
     g = m.gravity
     for s in range(NSEG):
         fy = -m.seg_mass[s] * g
-        seg_f[s, 1] += fy
-        seg_mo[s] += com[s, 0] * fy
+        seg_f[s, 0] = 0.0
+        seg_f[s, 1] = fy
+        seg_mo[s] = com[s, 0] * fy
 
     if want_out:
         for i in range(out.shape[0]):
             out[i] = 0.0
 
-    # ---- interior motion and surfaces (unit tangent, normal to the occupant side) ----
+    # ---- interior motion; surface j is the line from (sx, sy) with unit tangent (ux, uy) and
+    # normal (-uy, ux) pointing to the occupant side, moving with the car by vd ----
     vd, vv, va = vehicle_motion(t, inp.pulse_t0, inp.pulse_dt, inp.pulse_a, inp.pulse_v, inp.pulse_d)
-    nsurf = m.surfaces.shape[0]
-    sx = np.empty(nsurf)
-    sy = np.empty(nsurf)
-    ux = np.empty(nsurf)
-    uy = np.empty(nsurf)
-    slen = np.empty(nsurf)
-    for j in range(nsurf):
-        x0 = m.surfaces[j, 0] + vd
-        y0 = m.surfaces[j, 1]
-        dxs = m.surfaces[j, 2] - m.surfaces[j, 0]
-        dys = m.surfaces[j, 3] - m.surfaces[j, 1]
-        length = math.sqrt(dxs * dxs + dys * dys)
-        sx[j] = x0
-        sy[j] = y0
-        ux[j] = dxs / length
-        uy[j] = dys / length
-        slen[j] = length
+    surf = m.surfaces
+    frame = m.surf_frame
 
     # ---- contact points ----
+    # namedtuple fields are taken out before the loop: read inside it, each costs a reference
+    # count increment and decrement per iteration
     fl = m.foot_law
+    fa, fb, fc, fd, fe, fv = fl[0], fl[1], fl[2], fl[3], fl[4], fl[5]
+    cp_seg = m.cp_seg
+    cp_xy = m.cp_xy
+    cp_lo = m.cp_surf_lo
+    cp_hi = m.cp_surf_hi
+    cp_law = m.cp_law
+    cp_k = m.cp_k
+    cp_c = m.cp_c
+    cp_region = m.cp_region
+    mu = m.mu
+    v_fric = m.v_friction
     max_pen_foot = 0.0
     max_pen_seat = 0.0
-    for i in range(m.cp_seg.shape[0]):
-        s = m.cp_seg[i]
-        px, py = point_world_cs(s, m.cp_xy[i, 0], m.cp_xy[i, 1], cs, sn, origin)
-        for j in range(m.cp_surf_lo[i], m.cp_surf_hi[i]):
-            rx = px - sx[j]
-            ry = py - sy[j]
-            along = rx * ux[j] + ry * uy[j]
-            if along < 0.0 or along > slen[j]:
+    for i in range(cp_seg.shape[0]):
+        s = cp_seg[i]
+        px, py = point_world_cs(s, cp_xy[i, 0], cp_xy[i, 1], cs, sn, origin)
+        for j in range(cp_lo[i], cp_hi[i]):
+            ux = frame[j, 0]
+            uy = frame[j, 1]
+            rx = px - (surf[j, 0] + vd)
+            ry = py - surf[j, 1]
+            along = rx * ux + ry * uy
+            if along < 0.0 or along > frame[j, 2]:
                 continue
-            nx = -uy[j]
-            ny = ux[j]
+            nx = -uy
+            ny = ux
             dist = rx * nx + ry * ny
             if dist >= 0.0:
                 continue
@@ -153,24 +179,24 @@ def evaluate(t, x, m, inp, dx, out, want_out):
             rvx = pvx - vv
             rvy = pvy
             pen_rate = -(rvx * nx + rvy * ny)
-            if m.cp_law[i] == LAW_FOOT:
-                fn = foot_contact_wright1998(pen, pen_rate, fl[0], fl[1], fl[2], fl[3], fl[4], fl[5])
+            if cp_law[i] == LAW_FOOT:
+                fn = foot_contact_wright1998(pen, pen_rate, fa, fb, fc, fd, fe, fv)
                 if pen > max_pen_foot:
                     max_pen_foot = pen
             else:
-                fn = linear_spring_damper(pen, pen_rate, m.cp_k[i], m.cp_c[i])
+                fn = linear_spring_damper(pen, pen_rate, cp_k[i], cp_c[i])
                 if pen > max_pen_seat:
                     max_pen_seat = pen
             if fn <= 0.0:
                 continue
-            ft = smooth_coulomb_friction(fn, rvx * ux[j] + rvy * uy[j], m.mu, m.v_friction)
-            fx = fn * nx + ft * ux[j]
-            fy = fn * ny + ft * uy[j]
+            ft = smooth_coulomb_friction(fn, rvx * ux + rvy * uy, mu, v_fric)
+            fx = fn * nx + ft * ux
+            fy = fn * ny + ft * uy
             seg_f[s, 0] += fx
             seg_f[s, 1] += fy
             seg_mo[s] += px * fy - py * fx
             if want_out:
-                r = m.cp_region[i]
+                r = cp_region[i]
                 out[_O_REG + 3 * r] += fx
                 out[_O_REG + 3 * r + 1] += fy
                 out[_O_REG + 3 * r + 2] += fn
@@ -196,13 +222,18 @@ def evaluate(t, x, m, inp, dx, out, want_out):
             if want_out:
                 out[_O_BELT + b] = tension
 
-    Q = np.zeros(NQ)
+    Q = ws.Q
+    for i in range(NQ):
+        Q[i] = 0.0
+    # seg_f and seg_mo become subtree sums here; the feet are leaves, so theirs stay their own
     generalized_forces_from_segment_loads(seg_f, seg_mo, origin, Q)
 
     # ---- passive joint moments (both legs) ----
+    pe_terms = m.pe_terms
+    pe_const = m.pe_const
     for leg in range(2):
         j0 = 3 + 3 * leg
-        th, tk, ta = riener_edrich_moments(q[j0], q[j0 + 1], q[j0 + 2], m.pe_terms, m.pe_const)
+        th, tk, ta = riener_edrich_moments(q[j0], q[j0 + 1], q[j0 + 2], pe_terms, pe_const)
         Q[j0] += th
         Q[j0 + 1] += tk
         Q[j0 + 2] += ta
@@ -216,29 +247,38 @@ def evaluate(t, x, m, inp, dx, out, want_out):
     for k in range(NMUS):
         dx[2 * NQ + k] = 0.0
     if inp.muscles_on:
+        act = inp.act
+        ma = m.mus_ma
+        qref = m.mus_qref
+        lmuscle = m.mus_lmuscle
+        lceopts = m.mus_lceopt
+        lslack = m.mus_lslack
+        width = m.mus_width
+        fmax = m.mus_fmax
+        umax, k1, gauss = m.mus_umax, m.mus_k1, m.fl_gaussian
+        vmax, hill_a, gmax, beta = m.vmax, m.hill_a, m.gmax, m.beta
         for k in range(NMUS):
-            lm = m.mus_lmuscle[k]
+            lm = lmuscle[k]
             for jj in range(3):
-                lm -= m.mus_ma[k, jj] * (q[3 + jj] - m.mus_qref[jj])
+                lm -= ma[k, jj] * (q[3 + jj] - qref[jj])
             lce = x[2 * NQ + k]
-            lceopt = m.mus_lceopt[k]
-            f_see = see_force(lm - lce * lceopt - m.mus_lslack[k], m.mus_lslack[k], m.mus_umax, m.mus_k1)
-            act_fl = inp.act[k] * force_length(lce, m.mus_width[k], m.fl_gaussian)
-            v = ce_velocity(f_see, act_fl, m.vmax, m.hill_a, m.gmax, m.beta)
+            f_see = see_force(lm - lce * lceopts[k] - lslack[k], lslack[k], umax, k1)
+            act_fl = act[k] * force_length(lce, width[k], gauss)
+            v = ce_velocity(f_see, act_fl, vmax, hill_a, gmax, beta)
             dx[2 * NQ + k] = v
-            force = f_see * m.mus_fmax[k]
+            force = f_see * fmax[k]
             for jj in range(3):
-                Q[3 + jj] += m.mus_ma[k, jj] * force
+                Q[3 + jj] += ma[k, jj] * force
             if k >= 4:
                 f_at += force
             if want_out:
                 out[_O_MUS + k] = force
                 out[_O_VCE + k] = v
                 for jj in range(3):
-                    out[_O_MMOM + jj] += m.mus_ma[k, jj] * force
+                    out[_O_MMOM + jj] += ma[k, jj] * force
 
     # ---- accelerations ----
-    rhs = np.empty(NQ)
+    rhs = ws.acc
     for i in range(NQ):
         rhs[i] = Q[i] - C[i]
     ok = cholesky_solve_inplace(M, rhs)
@@ -253,7 +293,7 @@ def evaluate(t, x, m, inp, dx, out, want_out):
 
     if want_out:
         # ankle hinge reactions: force from shank on foot, Newton's law on the foot
-        jac = np.empty((2, NQ))
+        jac = ws.jac
         for leg in range(2):
             s = 3 + 3 * leg
             point_jacobian(s, com[s, 0], com[s, 1], origin, jac)
@@ -288,8 +328,8 @@ def evaluate(t, x, m, inp, dx, out, want_out):
         lfy = out[_O_REG + 7]
         out[_O_RF + 5] = math.sqrt(lfx * lfx + lfy * lfy)
         # heel clearance from the toepan (surface 0), signed, positive in the cabin
-        nx = -uy[0]
-        ny = ux[0]
+        nx = -frame[0, 1]
+        ny = frame[0, 0]
         for leg in range(2):
             s = 3 + 3 * leg
             first = -1
@@ -298,7 +338,7 @@ def evaluate(t, x, m, inp, dx, out, want_out):
                     first = i
                     break
             hxw, hyw = point_world_cs(s, m.cp_xy[first, 0], m.cp_xy[first, 1], cs, sn, origin)
-            out[_O_GAP + leg] = (hxw - sx[0]) * nx + (hyw - sy[0]) * ny
+            out[_O_GAP + leg] = (hxw - (surf[0, 0] + vd)) * nx + (hyw - surf[0, 1]) * ny
         out[_O_GAP + 2] = max_pen_foot
         out[_O_GAP + 3] = max_pen_seat
         out[_O_VEH] = vd
@@ -314,7 +354,7 @@ def derivative(t, x, m, inp):
     """dx/dt as a new array (convenience for tests and scipy; the integrators use evaluate)."""
     dx = np.empty(x.shape[0])
     out = np.empty(1)
-    evaluate(t, x, m, inp, dx, out, False)
+    evaluate(t, x, m, inp, new_workspace(), dx, out, False)
     return dx
 
 
@@ -324,6 +364,7 @@ def outputs_along(ts, xs, m, inp):
     n = ts.shape[0]
     res = np.empty((n, NOUT))
     dx = np.empty(xs.shape[1])
+    ws = new_workspace()
     for i in range(n):
-        evaluate(ts[i], xs[i], m, inp, dx, res[i], True)
+        evaluate(ts[i], xs[i], m, inp, ws, dx, res[i], True)
     return res

@@ -9,10 +9,10 @@ from __future__ import annotations
 
 import math
 
-from footwell.numerics.compile import njit
+from footwell.numerics.compile import njit, njit_inline
 
 
-@njit
+@njit_inline
 def foot_contact_wright1998(p, pdot, a, b, c, d, e, v_reg):
     """Foot-toepan / foot-floorpan contact, Hardin et al. 2004 eq. (1) (law of Wright et al. 1998).
 
@@ -32,7 +32,7 @@ def foot_contact_wright1998(p, pdot, a, b, c, d, e, v_reg):
     return f if f > 0.0 else 0.0
 
 
-@njit
+@njit_inline
 def linear_spring_damper(p, pdot, k, c):
     """Seat pan and seat back points (Hardin et al. 2004): F = k p + c pdot for p > 0, clamped at F >= 0.
 
@@ -45,7 +45,7 @@ def linear_spring_damper(p, pdot, k, c):
     return f if f > 0.0 else 0.0
 
 
-@njit
+@njit_inline
 def smooth_coulomb_friction(normal_force, slip_velocity, mu, v0):
     """Tangential friction force (N), opposing the slip velocity relative to the surface.
 
@@ -56,7 +56,7 @@ def smooth_coulomb_friction(normal_force, slip_velocity, mu, v0):
     return -mu * normal_force * slip_velocity / math.sqrt(slip_velocity * slip_velocity + v0 * v0)
 
 
-@njit
+@njit_inline
 def belt_tension(length, rest_length, stiffness):
     """Tension (N) of a tension-only linear belt spring: k (L - L0) when stretched, else 0.
 

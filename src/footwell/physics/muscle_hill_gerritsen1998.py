@@ -14,10 +14,10 @@ from __future__ import annotations
 
 import math
 
-from footwell.numerics.compile import njit
+from footwell.numerics.compile import njit, njit_inline
 
 
-@njit
+@njit_inline
 def force_length(lce_norm, width, gaussian):
     """Isometric force-length factor fL(L_CE/L_CEopt), dimensionless, peak 1 at L_CEopt.
 
@@ -31,7 +31,7 @@ def force_length(lce_norm, width, gaussian):
     return f if f > 0.0 else 0.0
 
 
-@njit
+@njit_inline
 def force_velocity(v_norm, vmax, hill_a, gmax):
     """Force-velocity factor fV(v), v in L_CEopt/s (negative = shortening), fV(0) = 1.
 
@@ -45,7 +45,7 @@ def force_velocity(v_norm, vmax, hill_a, gmax):
     return (gmax * v_norm + c3) / (v_norm + c3)
 
 
-@njit
+@njit_inline
 def see_force(elongation_m, lslack_m, strain_at_fmax, k1_fmax_per_m):
     """Series elastic element force / Fmax for an elongation u = L_SEE - L_slack in metres.
 
@@ -70,7 +70,7 @@ def see_elongation(force_norm, lslack_m, strain_at_fmax, k1_fmax_per_m):
     return 2.0 * force_norm / (k1_fmax_per_m + math.sqrt(k1_fmax_per_m * k1_fmax_per_m + 4.0 * k2 * force_norm))
 
 
-@njit
+@njit_inline
 def ce_velocity(see_force_norm, act_fl, vmax, hill_a, gmax, beta):
     """CE velocity v (L_CEopt/s) that balances the SEE force: F = g fV(v) + beta v, g = a fL.
 

@@ -20,12 +20,12 @@ import math
 
 import numpy as np
 
-from footwell.numerics.compile import njit
+from footwell.numerics.compile import njit, njit_inline
 
 RAD2DEG = 180.0 / math.pi
 
 
-@njit
+@njit_inline
 def riener_edrich_moments(q_hip, q_knee, q_ankle, terms, constants):
     """Passive joint torques (tau_hip, tau_knee, tau_ankle) in N m, model convention.
 

@@ -22,7 +22,7 @@ import math
 
 import numpy as np
 
-from footwell.numerics.compile import njit
+from footwell.numerics.compile import njit, njit_inline
 
 from footwell.model.layout import COORDINATE_NAMES, NQ  # noqa: F401 (re-exported)
 
@@ -71,6 +71,13 @@ def frames_cs(q, qd, joint_offset):
     vel = np.empty((NSEG, 2))
     c = np.empty(NSEG)
     sn = np.empty(NSEG)
+    frames_cs_into(q, qd, joint_offset, theta, omega, origin, vel, c, sn)
+    return theta, omega, origin, vel, c, sn
+
+
+@njit_inline
+def frames_cs_into(q, qd, joint_offset, theta, omega, origin, vel, c, sn):
+    """:func:`frames_cs` writing into caller-owned arrays (the state derivative allocates nothing)."""
     for s in range(NSEG):
         p = PARENT[s]
         j = SEG_COORD[s]
@@ -92,7 +99,6 @@ def frames_cs(q, qd, joint_offset):
             vel[s, 1] = vel[p, 1] + omega[p] * rx
         c[s] = math.cos(theta[s])
         sn[s] = math.sin(theta[s])
-    return theta, omega, origin, vel, c, sn
 
 
 @njit
@@ -103,19 +109,19 @@ def point_world(s, local_x, local_y, theta, origin):
     return origin[s, 0] + c * local_x - sn * local_y, origin[s, 1] + sn * local_x + c * local_y
 
 
-@njit
+@njit_inline
 def point_world_cs(s, local_x, local_y, c, sn, origin):
     """:func:`point_world` with precomputed cos and sin of the segment angles."""
     return origin[s, 0] + c[s] * local_x - sn[s] * local_y, origin[s, 1] + sn[s] * local_x + c[s] * local_y
 
 
-@njit
+@njit_inline
 def point_velocity(s, px, py, omega, origin, origin_vel):
     """World velocity of the world point (px, py) fixed to segment s."""
     return origin_vel[s, 0] - omega[s] * (py - origin[s, 1]), origin_vel[s, 1] + omega[s] * (px - origin[s, 0])
 
 
-@njit
+@njit_inline
 def point_jacobian(s, px, py, origin, jac):
     """Fill jac (2, 9) with d(P)/dq for the world point (px, py) fixed to segment s."""
     for j in range(NQ):
@@ -159,60 +165,111 @@ def mass_matrix_and_bias(theta, omega, origin, seg_mass, seg_inertia, seg_com, M
     for s in range(NSEG):
         c[s] = math.cos(theta[s])
         sn[s] = math.sin(theta[s])
-    mass_matrix_and_bias_cs(c, sn, omega, origin, seg_mass, seg_inertia, seg_com, M, C, com, com_bias)
+    mass_matrix_and_bias_cs(c, sn, omega, origin, seg_mass, seg_inertia, seg_com, M, C, com, com_bias, np.empty((9, NSEG)))
 
 
-@njit
-def mass_matrix_and_bias_cs(c, sn, omega, origin, seg_mass, seg_inertia, seg_com, M, C, com, com_bias):
-    """:func:`mass_matrix_and_bias` with precomputed cos and sin of the segment angles."""
-    jac = np.empty((2, NQ))
-    for i in range(NQ):
-        C[i] = 0.0
-        for j in range(NQ):
-            M[i, j] = 0.0
+@njit_inline
+def mass_matrix_and_bias_cs(c, sn, omega, origin, seg_mass, seg_inertia, seg_com, M, C, com, com_bias, scratch):
+    """:func:`mass_matrix_and_bias` with precomputed cos and sin of the segment angles.
+
+    Composite-rigid-body form of M = sum_s m_s J_s^T J_s + I_s e_s e_s^T (Featherstone 2008,
+    ch. 6, written out for a planar tree). Angle coordinate j rotates the subtree T_j of segment
+    j - 2 about the joint centre O_j, so with the subtree sums m_T = sum m_s, h_T = sum m_s c_s
+    and S_T = sum (I_s + m_s c_s.c_s):
+    M[x, j] = -(h_T,y - m_T O_j,y), M[y, j] = h_T,x - m_T O_j,x and, for i an ancestor of j (or
+    i = j), M[i, j] = S_T - (O_i + O_j).h_T + m_T O_i.O_j over T = T_j; zero between the legs.
+    C_j = sum_T m_s (c_s - O_j) x b_s with b_s the velocity-product acceleration of c_s, and
+    C_x, C_y = sum m_s b_s (all segments). ``scratch`` (9, 7) holds the subtree sums.
+    """
+    mt = scratch[0]
+    hx = scratch[1]
+    hy = scratch[2]
+    st = scratch[3]
+    bx_t = scratch[4]
+    by_t = scratch[5]
+    cb_t = scratch[6]
+    box = scratch[7]
+    boy = scratch[8]
+    # forward: centres of mass and their velocity-product accelerations (b_O of each origin)
     for s in range(NSEG):
+        p = PARENT[s]
+        if p < 0:
+            box[s] = 0.0
+            boy[s] = 0.0
+        else:
+            w2 = omega[p] * omega[p]
+            box[s] = box[p] - w2 * (origin[s, 0] - origin[p, 0])
+            boy[s] = boy[p] - w2 * (origin[s, 1] - origin[p, 1])
         cx, cy = point_world_cs(s, seg_com[s, 0], seg_com[s, 1], c, sn, origin)
         com[s, 0] = cx
         com[s, 1] = cy
-        point_jacobian(s, cx, cy, origin, jac)
-        bx, by = point_bias_acceleration(s, cx, cy, omega, origin)
+        w2 = omega[s] * omega[s]
+        bx = box[s] - w2 * (cx - origin[s, 0])
+        by = boy[s] - w2 * (cy - origin[s, 1])
         com_bias[s, 0] = bx
         com_bias[s, 1] = by
         m = seg_mass[s]
-        inertia = seg_inertia[s]
-        for i in range(NQ):
-            ji0 = jac[0, i]
-            ji1 = jac[1, i]
-            if ji0 == 0.0 and ji1 == 0.0:
-                continue
-            C[i] += m * (ji0 * bx + ji1 * by)
-            for j in range(i, NQ):
-                v = m * (ji0 * jac[0, j] + ji1 * jac[1, j])
-                if i >= 2 and j >= 2:
-                    v += inertia * IN_CHAIN[s, i] * IN_CHAIN[s, j]
-                M[i, j] += v
+        mt[s] = m
+        hx[s] = m * cx
+        hy[s] = m * cy
+        st[s] = seg_inertia[s] + m * (cx * cx + cy * cy)
+        bx_t[s] = m * bx
+        by_t[s] = m * by
+        cb_t[s] = m * (cx * by - cy * bx)
+    # backward: subtree sums (a parent's index is always below its children's)
+    for s in range(NSEG - 1, 0, -1):
+        p = PARENT[s]
+        mt[p] += mt[s]
+        hx[p] += hx[s]
+        hy[p] += hy[s]
+        st[p] += st[s]
+        bx_t[p] += bx_t[s]
+        by_t[p] += by_t[s]
+        cb_t[p] += cb_t[s]
+    for i in range(NQ):
+        for j in range(NQ):
+            M[i, j] = 0.0
+    M[0, 0] = mt[0]
+    M[1, 1] = mt[0]
+    C[0] = bx_t[0]
+    C[1] = by_t[0]
+    for j in range(2, NQ):
+        k = j - 2
+        ojx = origin[k, 0]
+        ojy = origin[k, 1]
+        M[0, j] = -(hy[k] - mt[k] * ojy)
+        M[1, j] = hx[k] - mt[k] * ojx
+        C[j] = cb_t[k] - (ojx * by_t[k] - ojy * bx_t[k])
+        for i in range(2, j + 1):
+            if IN_CHAIN[k, i] > 0.0:
+                oix = origin[i - 2, 0]
+                oiy = origin[i - 2, 1]
+                M[i, j] = st[k] - (oix + ojx) * hx[k] - (oiy + ojy) * hy[k] + mt[k] * (oix * ojx + oiy * ojy)
     for i in range(NQ):
         for j in range(i):
             M[i, j] = M[j, i]
 
 
-@njit
+@njit_inline
 def generalized_forces_from_segment_loads(force, moment_about_origin, origin, Q):
     """Add to Q the generalised forces of loads summed per segment.
 
     ``force[s]`` is the total external force on segment s and ``moment_about_origin[s]`` its
     total moment about the world origin (z). For angle coordinate j, Q_j is the moment about
-    the joint centre O_j of all loads on segments that j rotates.
+    the joint centre O_j of all loads on the subtree that j rotates:
+    Q_j = sum_T (mo_s - O_j x f_s), summed over the subtree first. ``force`` and
+    ``moment_about_origin`` are overwritten by the subtree sums.
     """
-    for s in range(NSEG):
-        fx = force[s, 0]
-        fy = force[s, 1]
-        Q[0] += fx
-        Q[1] += fy
-        for j in range(2, NQ):
-            if IN_CHAIN[s, j] > 0.0:
-                o = COORD_SEG[j]
-                Q[j] += moment_about_origin[s] - (origin[o, 0] * fy - origin[o, 1] * fx)
+    for s in range(NSEG - 1, 0, -1):
+        p = PARENT[s]
+        force[p, 0] += force[s, 0]
+        force[p, 1] += force[s, 1]
+        moment_about_origin[p] += moment_about_origin[s]
+    Q[0] += force[0, 0]
+    Q[1] += force[0, 1]
+    for j in range(2, NQ):
+        k = j - 2
+        Q[j] += moment_about_origin[k] - (origin[k, 0] * force[k, 1] - origin[k, 1] * force[k, 0])
 
 
 @njit

@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from footwell.numerics.compile import njit
+from footwell.numerics.compile import njit, njit_inline
 
 G0 = 9.80665  # standard gravity, m/s^2 (for expressing pulses in g)
 KMH = 1.0 / 3.6  # m/s per km/h
@@ -189,7 +189,7 @@ def nominal_delta_v_per_peak(shape: str, duration_s: float, rise_fraction: float
     return _delta_v_per_peak(shape, duration_s, rise_fraction)
 
 
-@njit
+@njit_inline
 def vehicle_motion(t, t_impact, dt, accel, vel, disp):
     """Vehicle x displacement (m), velocity (m/s) and acceleration (m/s^2) at time t.
 
