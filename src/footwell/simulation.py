@@ -32,9 +32,15 @@ METHODS = ("dopri5", "ros34pw2")
 @dataclass(frozen=True)
 class SolverOptions:
     """Integrator settings. ``atol`` applies to every state component (m, rad, m/s, rad/s and
-    L_CE/L_CEopt are all of order 1 here). Outputs are sampled every ``output_interval_s``."""
+    L_CE/L_CEopt are all of order 1 here). Outputs are sampled every ``output_interval_s``.
+
+    ``method`` integrates the run; when the scenario has a crash pulse, the part before the
+    impact (steady braking in a car moving at constant speed: smooth, and stiff through the
+    sticky friction) is integrated by ``pre_impact_method`` and the integration restarts at
+    the impact, where the pulse's kink would otherwise fall inside a step."""
 
     method: str = "dopri5"
+    pre_impact_method: str = "ros34pw2"
     rtol: float = 1e-6
     atol: float = 1e-8
     max_step_s: float = 0.01
@@ -206,8 +212,9 @@ def simulate(model, scenario: Scenario) -> SimulationResult:
     from footwell.numerics.rhs import OUTPUT_NAMES, outputs_along
 
     opts = scenario.solver
-    if opts.method not in METHODS:
-        raise ValueError(f"unknown solver method {opts.method!r}; allowed: {', '.join(METHODS)}")
+    for name in ("method", "pre_impact_method"):
+        if getattr(opts, name) not in METHODS:
+            raise ValueError(f"unknown solver {name} {getattr(opts, name)!r}; allowed: {', '.join(METHODS)}")
     x0 = design_state(model) if scenario.initial_state is None else np.array(scenario.initial_state, dtype=np.float64)
     if x0.shape != (NX,):
         raise ValueError(f"initial_state must have {NX} values, got shape {x0.shape}")
@@ -222,14 +229,7 @@ def simulate(model, scenario: Scenario) -> SimulationResult:
     x_out = np.zeros((t_out.size, NX))
     atol = np.full(NX, opts.atol)
     wall = time.perf_counter()
-    if opts.method == "dopri5":
-        code, n_written, t_last, bad, nfev, nacc, nrej = integ.dopri5(
-            t0, x0, t1, t_out, A, inp, opts.rtol, atol, 0.0, opts.max_step_s, opts.max_steps, STATE_BOUNDS, x_out
-        )
-    else:
-        code, n_written, t_last, bad, nfev, nacc, nrej = integ.ros34pw2(
-            t0, x0, t1, t_out, A, inp, opts.rtol, atol, 0.0, opts.max_step_s, opts.max_steps, STATE_BOUNDS, x_out, opts.jacobian_reuse
-        )
+    code, n_written, t_last, bad, nfev, nacc, nrej = _integrate_phases(A, inp, opts, atol, x0, t_out, x_out, t0, t1, _impact_time(scenario))
     t_s = t_out[:n_written]
     x_s = x_out[:n_written]
     out = outputs_along(t_s, x_s, A, inp) if n_written else np.zeros((0, len(OUTPUT_NAMES)))
@@ -264,13 +264,52 @@ def simulate(model, scenario: Scenario) -> SimulationResult:
         t=t_s,
         x=x_s,
         outputs=outputs,
-        solver={"method": opts.method, "rtol": opts.rtol, "atol": opts.atol, "max_step_s": opts.max_step_s, "output_interval_s": opts.output_interval_s},
+        solver={"method": opts.method, "pre_impact_method": opts.pre_impact_method if _impact_time(scenario) is not None else None, "rtol": opts.rtol, "atol": opts.atol, "max_step_s": opts.max_step_s, "output_interval_s": opts.output_interval_s},
         stats={"nfev": int(nfev), "n_accepted": int(nacc), "n_rejected": int(nrej), "code": int(code)},
         wall_s=wall,
         impact_time_s=scenario.impact_time_s if scenario.pulse is not None else None,
         failure_time_s=None if code == integ.SUCCESS else float(t_last),
         failure_variable=failure_var,
     )
+
+
+def _impact_time(scenario: Scenario) -> float | None:
+    """The impact time when it falls strictly inside the run, else None."""
+    if scenario.pulse is None:
+        return None
+    t = float(scenario.impact_time_s)
+    return t if scenario.start_time_s < t < scenario.end_time_s else None
+
+
+def _run_integrator(method, A, inp, opts, atol, x0, ta, tb, t_out, x_out):
+    from footwell.numerics import integrators as integ
+
+    if method == "dopri5":
+        return integ.dopri5(ta, x0, tb, t_out, A, inp, opts.rtol, atol, 0.0, opts.max_step_s, opts.max_steps, STATE_BOUNDS, x_out)
+    return integ.ros34pw2(ta, x0, tb, t_out, A, inp, opts.rtol, atol, 0.0, opts.max_step_s, opts.max_steps, STATE_BOUNDS, x_out,
+                          opts.jacobian_reuse)
+
+
+def _integrate_phases(A, inp, opts, atol, x0, t_out, x_out, t0, t1, t_impact):
+    """Integrate [t0, t1] into x_out, in two phases split at t_impact when it is not None.
+    Returns the integrator's (code, rows written, last time, bad index, nfev, accepted, rejected)."""
+    from footwell.numerics import integrators as integ
+
+    if t_impact is None:
+        return _run_integrator(opts.method, A, inp, opts, atol, x0, t0, t1, t_out, x_out)
+    k = int(np.searchsorted(t_out, t_impact, side="right"))  # rows at or before the impact
+    t_a = np.append(t_out[:k], t_impact)  # one extra row: the state at the impact
+    x_a = np.zeros((t_a.size, x0.size))
+    code, n_a, t_last, bad, nfev, nacc, nrej = _run_integrator(opts.pre_impact_method, A, inp, opts, atol, x0, t0, t_impact, t_a, x_a)
+    x_out[: min(n_a, k)] = x_a[: min(n_a, k)]
+    if code != integ.SUCCESS:
+        return code, min(n_a, k), t_last, bad, nfev, nacc, nrej
+    xb0 = x_a[-1].copy()
+    t_b = np.ascontiguousarray(t_out[k:])
+    x_b = np.zeros((t_b.size, x0.size))
+    code, n_b, t_last, bad, f2, a2, r2 = _run_integrator(opts.method, A, inp, opts, atol, xb0, t_impact, t1, t_b, x_b)
+    x_out[k : k + n_b] = x_b[:n_b]
+    return code, k + n_b, t_last, bad, nfev + f2, nacc + a2, nrej + r2
 
 
 def _last_bad_value(x_s: np.ndarray, i: int) -> str:

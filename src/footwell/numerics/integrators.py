@@ -27,6 +27,7 @@ import numpy as np
 
 from footwell.numerics.compile import njit
 from footwell.numerics.linalg import lu_factor_inplace, lu_solve_inplace
+from footwell.model.layout import NQ
 from footwell.numerics.rhs import STATUS_OK, evaluate, new_workspace
 
 # termination codes (shared with footwell.simulation)
@@ -274,6 +275,43 @@ def _jacobian_fd(t, y, f0, m, inp, J, ytmp, ftmp, atol):
 
 
 
+@njit
+def _factor_reduced_w(J, a, nq, S, piv):
+    """Factor the W matrix a I - J of a mechanical system through its (n - nq) x (n - nq) Schur
+    complement. The first nq states are positions whose derivative is exactly the next nq
+    states (dq/dt = qd), so J's first block row is [0, I, 0] and, with v the remaining states,
+    W u = r reduces to S u_v = r_v + J_vq r_q / a, u_q = (r_q + u_qd) / a, where
+    S = a I - J_vv - J_vq [I 0] / a. LU of a 15 x 15 instead of a 24 x 24 matrix."""
+    n = J.shape[0]
+    m = n - nq
+    ia = 1.0 / a
+    for i in range(m):
+        for j in range(m):
+            S[i, j] = -J[nq + i, nq + j]
+        S[i, i] += a
+        for j in range(nq):
+            S[i, j] -= J[nq + i, j] * ia
+    return lu_factor_inplace(S, piv)
+
+
+@njit
+def _solve_reduced_w(J, a, nq, S, piv, r, tmp):
+    """Solve W u = r with the factors of :func:`_factor_reduced_w`; r is overwritten by u."""
+    n = J.shape[0]
+    m = n - nq
+    ia = 1.0 / a
+    for i in range(m):
+        acc = r[nq + i]
+        for j in range(nq):
+            acc += J[nq + i, j] * r[j] * ia
+        tmp[i] = acc
+    lu_solve_inplace(S, piv, tmp)
+    for i in range(m):
+        r[nq + i] = tmp[i]
+    for i in range(nq):
+        r[i] = (r[i] + tmp[i]) * ia
+
+
 # ROS34PW2 (Rang & Angermann 2005): A (alpha), Gamma (gamma_ij with gamma on the diagonal), b, b_hat
 _RW_GAMMA = 4.3586652150845900e-1
 _RW_A = np.array([
@@ -329,8 +367,9 @@ def ros34pw2(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bou
     U = np.empty((4, n))
     J = np.empty((n, n))
     T = np.empty(n)
-    W = np.empty((n, n))
-    piv = np.empty(n, dtype=np.int64)
+    W = np.empty((n - NQ, n - NQ))
+    piv = np.empty(n - NQ, dtype=np.int64)
+    wtmp = np.empty(n - NQ)
     t = t0
     iout = 0
     nfev = 0
@@ -366,15 +405,16 @@ def ros34pw2(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bou
             nfev += 1
             for i in range(n):
                 T[i] = (ftmp[i] - f0[i]) / dt_fd
+            # dq/dt = qd exactly: the reduced solve relies on these rows being [0, I, 0]
+            for i in range(NQ):
+                T[i] = 0.0
+                for j in range(n):
+                    J[i, j] = 1.0 if j == NQ + i else 0.0
             jac_age = 0
             jac_fresh = True
             w_h = -1.0
         if w_h != h:
-            for i in range(n):
-                for j in range(n):
-                    W[i, j] = -J[i, j]
-                W[i, i] += 1.0 / (h * gam)
-            if not lu_factor_inplace(W, piv):
+            if not _factor_reduced_w(J, 1.0 / (h * gam), NQ, W, piv):
                 return RHS_FAILED, iout, t, -1, nfev, nacc, nrej
             w_h = h
         st = STATUS_OK
@@ -395,7 +435,7 @@ def ros34pw2(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bou
                 for j in range(s):
                     acc += cT[s, j] / h * U[j, i]
                 U[s, i] = acc
-            lu_solve_inplace(W, piv, U[s])
+            _solve_reduced_w(J, 1.0 / (h * gam), NQ, W, piv, U[s], wtmp)
         if st != STATUS_OK:
             h *= 0.25
             nrej += 1
@@ -443,8 +483,11 @@ def ros34pw2(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bou
             if bad >= 0:
                 return (NONFINITE_STATE if bad < n else OUT_OF_BOUNDS), iout, t, bad, nfev, nacc, nrej
             jac_fresh = False
-            n_rej_row = 0
             hn = h * min(4.0, max(0.2, fac))
+            if n_rej_row > 0:
+                # no growth right after a rejection (Hairer & Wanner II, sec. IV.8)
+                hn = min(hn, h)
+            n_rej_row = 0
             # keep the factorisation when the step would change only a little
             if abs(hn - h) < 0.2 * h:
                 hn = h

@@ -17,17 +17,13 @@ from collections import namedtuple
 
 import numpy as np
 
-from footwell.model.assembly import LAW_FOOT, REGIONS
+from footwell.model.assembly import REGIONS
 from footwell.model.layout import NMUS, NX, STATE_NAMES  # noqa: F401 (re-exported)
 from footwell.model.schema import MUSCLE_NAMES
 from footwell.numerics.compile import njit, njit_noalloc
 from footwell.numerics.linalg import cholesky_solve_inplace
-from footwell.physics.contact_laws import (
-    belt_tension,
-    foot_contact_wright1998,
-    linear_spring_damper,
-    smooth_coulomb_friction,
-)
+from footwell.numerics.contact_loads import contact_loads_grouped, contact_loads_per_point
+from footwell.physics.contact_laws import belt_tension
 from footwell.physics.muscle_hill_gerritsen1998 import ce_velocity, force_length, see_force
 from footwell.physics.passive_riener_edrich1999 import riener_edrich_moments
 from footwell.physics.skeleton_gait2d import (
@@ -37,7 +33,6 @@ from footwell.physics.skeleton_gait2d import (
     generalized_forces_from_segment_loads,
     mass_matrix_and_bias_cs,
     point_jacobian,
-    point_velocity,
     point_world_cs,
 )
 from footwell.physics.vehicle_pulse import vehicle_motion
@@ -142,64 +137,12 @@ def evaluate(t, x, m, inp, ws, dx, out, want_out):
     frame = m.surf_frame
 
     # ---- contact points ----
-    # namedtuple fields are taken out before the loop: read inside it, each costs a reference
-    # count increment and decrement per iteration
-    fl = m.foot_law
-    fa, fb, fc, fd, fe, fv = fl[0], fl[1], fl[2], fl[3], fl[4], fl[5]
-    cp_seg = m.cp_seg
-    cp_xy = m.cp_xy
-    cp_lo = m.cp_surf_lo
-    cp_hi = m.cp_surf_hi
-    cp_law = m.cp_law
-    cp_k = m.cp_k
-    cp_c = m.cp_c
-    cp_region = m.cp_region
-    mu = m.mu
-    v_fric = m.v_friction
     max_pen_foot = 0.0
     max_pen_seat = 0.0
-    for i in range(cp_seg.shape[0]):
-        s = cp_seg[i]
-        px, py = point_world_cs(s, cp_xy[i, 0], cp_xy[i, 1], cs, sn, origin)
-        for j in range(cp_lo[i], cp_hi[i]):
-            ux = frame[j, 0]
-            uy = frame[j, 1]
-            rx = px - (surf[j, 0] + vd)
-            ry = py - surf[j, 1]
-            along = rx * ux + ry * uy
-            if along < 0.0 or along > frame[j, 2]:
-                continue
-            nx = -uy
-            ny = ux
-            dist = rx * nx + ry * ny
-            if dist >= 0.0:
-                continue
-            pen = -dist
-            pvx, pvy = point_velocity(s, px, py, omega, origin, ovel)
-            rvx = pvx - vv
-            rvy = pvy
-            pen_rate = -(rvx * nx + rvy * ny)
-            if cp_law[i] == LAW_FOOT:
-                fn = foot_contact_wright1998(pen, pen_rate, fa, fb, fc, fd, fe, fv)
-                if pen > max_pen_foot:
-                    max_pen_foot = pen
-            else:
-                fn = linear_spring_damper(pen, pen_rate, cp_k[i], cp_c[i])
-                if pen > max_pen_seat:
-                    max_pen_seat = pen
-            if fn <= 0.0:
-                continue
-            ft = smooth_coulomb_friction(fn, rvx * ux + rvy * uy, mu, v_fric)
-            fx = fn * nx + ft * ux
-            fy = fn * ny + ft * uy
-            seg_f[s, 0] += fx
-            seg_f[s, 1] += fy
-            seg_mo[s] += px * fy - py * fx
-            if want_out:
-                r = cp_region[i]
-                out[_O_REG + 3 * r] += fx
-                out[_O_REG + 3 * r + 1] += fy
-                out[_O_REG + 3 * r + 2] += fn
+    if want_out:
+        max_pen_foot, max_pen_seat = contact_loads_per_point(m, cs, sn, origin, omega, ovel, vd, vv, seg_f, seg_mo, out, True, _O_REG)
+    else:
+        contact_loads_grouped(m, cs, sn, origin, omega, ovel, vd, vv, seg_f, seg_mo)
 
     # ---- belts (on the HAT) ----
     if inp.belts_on:

@@ -1,0 +1,179 @@
+"""Compiled sums of the contact forces of all body points on the car's interior surfaces.
+
+Every contact point is a point fixed to one body segment; every interior surface is a line
+segment moving with the car (displacement ``vd``, velocity ``vv`` along x). A point that is
+behind a surface's line, within its length, is loaded by the surface's law (Hardin et al. 2004
+eq. (1) for the feet, linear spring-damper for seat and back) and by smooth Coulomb friction
+(laws in :mod:`footwell.physics.contact_laws`). The loads are added to each segment's total
+force ``seg_f`` (N) and its moment about the world origin ``seg_mo`` (N m).
+
+Two versions compute the same sums:
+
+* :func:`contact_loads_per_point` visits the points one by one and also fills the per-region
+  outputs and the deepest penetrations. Used for outputs; the reference.
+* :func:`contact_loads_grouped` visits contiguous groups of points that share segment, law and
+  surfaces (:func:`footwell.model.assembly.contact_groups`), with the segment's and the
+  surface's constants taken out of the inner loop, and evaluates the linear law's groups
+  without branches (``linear_spring_damper`` and ``smooth_coulomb_friction`` written out as
+  selects) so that the compiler can vectorise them. Used by the integrators.
+  tests/unit/test_contact_loads.py checks that both give the same loads.
+"""
+
+from __future__ import annotations
+
+import math
+
+from footwell.model.assembly import LAW_FOOT
+from footwell.numerics.compile import njit_noalloc
+from footwell.physics.contact_laws import foot_contact_wright1998, linear_spring_damper, smooth_coulomb_friction  # noqa: F401
+
+
+@njit_noalloc
+def contact_loads_per_point(m, cs, sn, origin, omega, ovel, vd, vv, seg_f, seg_mo, out, want_out, o_reg):
+    """Add every contact point's load to seg_f and seg_mo. With ``want_out``, add each load to
+    its region's (Fx, Fy, Fn) at out[o_reg + 3 r ...]. Returns the deepest foot and seat
+    penetrations (m)."""
+    surf = m.surfaces
+    frame = m.surf_frame
+    fl = m.foot_law
+    fa, fb, fc, fd, fe, fv = fl[0], fl[1], fl[2], fl[3], fl[4], fl[5]
+    cp_seg = m.cp_seg
+    cp_xy = m.cp_xy
+    cp_lo = m.cp_surf_lo
+    cp_hi = m.cp_surf_hi
+    cp_law = m.cp_law
+    cp_k = m.cp_k
+    cp_c = m.cp_c
+    cp_region = m.cp_region
+    mu = m.mu
+    v_fric = m.v_friction
+    max_pen_foot = 0.0
+    max_pen_seat = 0.0
+    for i in range(cp_seg.shape[0]):
+        s = cp_seg[i]
+        px = origin[s, 0] + cs[s] * cp_xy[i, 0] - sn[s] * cp_xy[i, 1]
+        py = origin[s, 1] + sn[s] * cp_xy[i, 0] + cs[s] * cp_xy[i, 1]
+        for j in range(cp_lo[i], cp_hi[i]):
+            ux = frame[j, 0]
+            uy = frame[j, 1]
+            rx = px - (surf[j, 0] + vd)
+            ry = py - surf[j, 1]
+            along = rx * ux + ry * uy
+            if along < 0.0 or along > frame[j, 2]:
+                continue
+            nx = -uy
+            ny = ux
+            dist = rx * nx + ry * ny
+            if dist >= 0.0:
+                continue
+            pen = -dist
+            rvx = ovel[s, 0] - omega[s] * (py - origin[s, 1]) - vv
+            rvy = ovel[s, 1] + omega[s] * (px - origin[s, 0])
+            pen_rate = -(rvx * nx + rvy * ny)
+            if cp_law[i] == LAW_FOOT:
+                fn = foot_contact_wright1998(pen, pen_rate, fa, fb, fc, fd, fe, fv)
+                if pen > max_pen_foot:
+                    max_pen_foot = pen
+            else:
+                fn = linear_spring_damper(pen, pen_rate, cp_k[i], cp_c[i])
+                if pen > max_pen_seat:
+                    max_pen_seat = pen
+            if fn <= 0.0:
+                continue
+            ft = smooth_coulomb_friction(fn, rvx * ux + rvy * uy, mu, v_fric)
+            fx = fn * nx + ft * ux
+            fy = fn * ny + ft * uy
+            seg_f[s, 0] += fx
+            seg_f[s, 1] += fy
+            seg_mo[s] += px * fy - py * fx
+            if want_out:
+                r = cp_region[i]
+                out[o_reg + 3 * r] += fx
+                out[o_reg + 3 * r + 1] += fy
+                out[o_reg + 3 * r + 2] += fn
+    return max_pen_foot, max_pen_seat
+
+
+@njit_noalloc
+def contact_loads_grouped(m, cs, sn, origin, omega, ovel, vd, vv, seg_f, seg_mo):
+    """Add every contact point's load to seg_f and seg_mo, group by group (same sums as
+    :func:`contact_loads_per_point`, in another order)."""
+    surf = m.surfaces
+    frame = m.surf_frame
+    groups = m.cp_groups
+    fl = m.foot_law
+    fa, fb, fc, fd, fe, fv = fl[0], fl[1], fl[2], fl[3], fl[4], fl[5]
+    cp_seg = m.cp_seg
+    cp_xy = m.cp_xy
+    cp_law = m.cp_law
+    cp_k = m.cp_k
+    cp_c = m.cp_c
+    mu = m.mu
+    v_fric = m.v_friction
+    for g in range(groups.shape[0]):
+        i0 = groups[g, 0]
+        i1 = groups[g, 1]
+        s = cp_seg[i0]
+        c = cs[s]
+        sg = sn[s]
+        ox = origin[s, 0]
+        oy = origin[s, 1]
+        w = omega[s]
+        ovx = ovel[s, 0] - vv  # origin velocity relative to the interior
+        ovy = ovel[s, 1]
+        sfx = 0.0
+        sfy = 0.0
+        smo = 0.0
+        for j in range(groups[g, 2], groups[g, 3]):
+            ux = frame[j, 0]
+            uy = frame[j, 1]
+            length = frame[j, 2]
+            sx = surf[j, 0] + vd
+            sy = surf[j, 1]
+            nx = -uy
+            ny = ux
+            if cp_law[i0] == LAW_FOOT:
+                for i in range(i0, i1):
+                    lx = c * cp_xy[i, 0] - sg * cp_xy[i, 1]  # point relative to the origin
+                    ly = sg * cp_xy[i, 0] + c * cp_xy[i, 1]
+                    rx = ox + lx - sx
+                    ry = oy + ly - sy
+                    along = rx * ux + ry * uy
+                    dist = rx * nx + ry * ny
+                    if along < 0.0 or along > length or dist >= 0.0:
+                        continue
+                    rvx = ovx - w * ly
+                    rvy = ovy + w * lx
+                    fn = foot_contact_wright1998(-dist, -(rvx * nx + rvy * ny), fa, fb, fc, fd, fe, fv)
+                    if fn <= 0.0:
+                        continue
+                    ft = smooth_coulomb_friction(fn, rvx * ux + rvy * uy, mu, v_fric)
+                    fx = fn * nx + ft * ux
+                    fy = fn * ny + ft * uy
+                    sfx += fx
+                    sfy += fy
+                    smo += lx * fy - ly * fx  # about the segment origin; shifted below
+            else:
+                for i in range(i0, i1):
+                    lx = c * cp_xy[i, 0] - sg * cp_xy[i, 1]
+                    ly = sg * cp_xy[i, 0] + c * cp_xy[i, 1]
+                    rx = ox + lx - sx
+                    ry = oy + ly - sy
+                    along = rx * ux + ry * uy
+                    dist = rx * nx + ry * ny
+                    rvx = ovx - w * ly
+                    rvy = ovy + w * lx
+                    fn = cp_k[i] * (-dist) - cp_c[i] * (rvx * nx + rvy * ny)
+                    loaded = along >= 0.0 and along <= length and dist < 0.0 and fn > 0.0
+                    fn = fn if loaded else 0.0
+                    vt = rvx * ux + rvy * uy
+                    ft = -mu * fn * vt / math.sqrt(vt * vt + v_fric * v_fric)
+                    fx = fn * nx + ft * ux
+                    fy = fn * ny + ft * uy
+                    sfx += fx
+                    sfy += fy
+                    smo += lx * fy - ly * fx
+        seg_f[s, 0] += sfx
+        seg_f[s, 1] += sfy
+        seg_mo[s] += smo + ox * sfy - oy * sfx
+

@@ -1,0 +1,75 @@
+"""The grouped (fast) contact sum gives the same segment loads as the per-point reference, and
+the state derivative is the same with and without outputs."""
+
+import numpy as np
+
+from footwell.experiments.crash import default_pulse
+from footwell.model.assembly import contact_groups
+from footwell.numerics.contact_loads import contact_loads_grouped, contact_loads_per_point
+from footwell.numerics.rhs import NOUT, evaluate, new_workspace
+from footwell.physics.skeleton_gait2d import frames_cs
+from footwell.simulation import Scenario, design_state, make_inputs
+
+
+def random_states(model, rng, n):
+    """States around the design posture, pushed into the surfaces: most points load."""
+    x0 = design_state(model)
+    xs = np.repeat(x0[None, :], n, axis=0)
+    xs[:, 0] += rng.uniform(-0.03, 0.03, n)
+    xs[:, 1] += rng.uniform(-0.04, 0.01, n)
+    xs[:, 2:9] += rng.uniform(-0.15, 0.15, (n, 7))
+    xs[:, 9:18] = rng.uniform(-2.0, 2.0, (n, 9))
+    xs[:, 18:] += rng.uniform(-0.1, 0.1, (n, 6))
+    return xs
+
+
+def loads(fn, A, x, vd, vv, *extra):
+    _, omega, origin, ovel, cs, sn = frames_cs(x[:9], x[9:18], A.joint_offset)
+    seg_f = np.zeros((7, 2))
+    seg_mo = np.zeros(7)
+    fn(A, cs, sn, origin, omega, ovel, vd, vv, seg_f, seg_mo, *extra)
+    return seg_f, seg_mo
+
+
+def test_contact_groups_cover_every_point_once(model):
+    A = model.arrays
+    g = A.cp_groups
+    assert g[0, 0] == 0 and g[-1, 1] == A.cp_seg.size
+    assert np.all(g[1:, 0] == g[:-1, 1])
+    for i0, i1, lo, hi in g:
+        assert len(set(A.cp_seg[i0:i1])) == 1 and len(set(A.cp_law[i0:i1])) == 1
+        assert np.all(A.cp_surf_lo[i0:i1] == lo) and np.all(A.cp_surf_hi[i0:i1] == hi)
+    # runs are split where a property changes, even for a point subset
+    sub = contact_groups(np.array([1, 1, 3, 3, 1]), np.zeros(5, int), np.zeros(5, int), np.ones(5, int))
+    assert sub.tolist() == [[0, 2, 0, 1], [2, 4, 0, 1], [4, 5, 0, 1]]
+
+
+def test_grouped_contact_loads_equal_the_per_point_reference(model, rng):
+    A = model.arrays
+    xs = random_states(model, rng, 300)
+    n_loaded = 0
+    for x in xs:
+        vd, vv = rng.uniform(-0.05, 0.3), rng.uniform(-10.0, 0.0)
+        f_ref, mo_ref = loads(contact_loads_per_point, A, x, vd, vv, np.zeros(NOUT), False, 0)
+        f_grp, mo_grp = loads(contact_loads_grouped, A, x, vd, vv)
+        scale = 1.0 + np.abs(f_ref).max()
+        np.testing.assert_allclose(f_grp, f_ref, rtol=0, atol=1e-9 * scale)
+        np.testing.assert_allclose(mo_grp, mo_ref, rtol=0, atol=1e-9 * scale)
+        n_loaded += np.abs(f_ref).max() > 1.0
+    assert n_loaded > 200  # the comparison is not between zeros
+
+
+def test_state_derivative_is_the_same_with_and_without_outputs(model, rng):
+    A = model.arrays
+    sc = Scenario(activations={"vasti": 0.3, "soleus": 0.2, "hamstrings": 0.1}, pulse=default_pulse(model))
+    xs = random_states(model, rng, 100)
+    inp = make_inputs(model, sc, xs[0])
+    ws = new_workspace()
+    for x in xs:
+        t = rng.uniform(0.0, 0.3)
+        d_fast, d_out = np.empty(24), np.empty(24)
+        s1 = evaluate(t, x, A, inp, ws, d_fast, np.empty(1), False)
+        s2 = evaluate(t, x, A, inp, ws, d_out, np.empty(NOUT), True)
+        assert s1 == s2
+        if s1 == 0:
+            np.testing.assert_allclose(d_fast, d_out, rtol=1e-10, atol=1e-9)
