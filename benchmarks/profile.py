@@ -38,7 +38,7 @@ def subset(A, mask):
     i = np.flatnonzero(mask)
     return A._replace(cp_seg=A.cp_seg[i], cp_xy=np.ascontiguousarray(A.cp_xy[i]), cp_law=A.cp_law[i], cp_region=A.cp_region[i],
                       cp_surf_lo=A.cp_surf_lo[i], cp_surf_hi=A.cp_surf_hi[i], cp_k=A.cp_k[i], cp_c=A.cp_c[i],
-                      cp_groups=contact_groups(A.cp_seg[i], A.cp_law[i], A.cp_surf_lo[i], A.cp_surf_hi[i]))
+                      cp_groups=contact_groups(A.cp_seg[i], A.cp_law[i], A.cp_surf_lo[i], A.cp_surf_hi[i], A.cp_region[i]))
 
 
 def main():

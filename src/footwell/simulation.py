@@ -26,7 +26,7 @@ from footwell.model.layout import COORDINATE_NAMES, NMUS, NQ, NX, STATE_NAMES
 from footwell.model.schema import MUSCLE_NAMES
 from footwell.physics.skeleton_gait2d import frames, point_world
 from footwell.physics.vehicle_pulse import Pulse
-METHODS = ("dopri5", "ros34pw2")
+METHODS = ("bs32", "dopri5", "ros34pw2")
 
 
 @dataclass(frozen=True)
@@ -39,7 +39,7 @@ class SolverOptions:
     sticky friction) is integrated by ``pre_impact_method`` and the integration restarts at
     the impact, where the pulse's kink would otherwise fall inside a step."""
 
-    method: str = "dopri5"
+    method: str = "bs32"
     pre_impact_method: str = "ros34pw2"
     rtol: float = 1e-6
     atol: float = 1e-8
@@ -255,7 +255,8 @@ def simulate(model, scenario: Scenario) -> SimulationResult:
             message = f"contact penetration beyond its physical bound at t = {t_last:.6f} s ({col} = {out[i, k]:.4g} > {limit:g} m)"
             t_s, x_s, out = t_s[: i + 1], x_s[: i + 1], out[: i + 1]
             break
-    outputs = {name: out[:, i].copy() for i, name in enumerate(OUTPUT_NAMES)}
+    out = np.asfortranarray(out)  # each output's series is then a contiguous column view
+    outputs = {name: out[:, i] for i, name in enumerate(OUTPUT_NAMES)}
     _add_derived_series(model, scenario, t_s, x_s, outputs)
     return SimulationResult(
         scenario=scenario.name,
@@ -281,11 +282,14 @@ def _impact_time(scenario: Scenario) -> float | None:
     return t if scenario.start_time_s < t < scenario.end_time_s else None
 
 
-def _run_integrator(method, A, inp, opts, atol, x0, ta, tb, t_out, x_out):
+def run_integrator(method, A, inp, opts, atol, x0, ta, tb, t_out, x_out):
+    """Run the compiled integrator ``method`` from (ta, x0) to tb, writing states at t_out into
+    x_out; returns its (code, rows written, last time, bad index, nfev, accepted, rejected)."""
     from footwell.numerics import integrators as integ
 
-    if method == "dopri5":
-        return integ.dopri5(ta, x0, tb, t_out, A, inp, opts.rtol, atol, 0.0, opts.max_step_s, opts.max_steps, STATE_BOUNDS, x_out)
+    if method in ("dopri5", "bs32"):
+        explicit = integ.dopri5 if method == "dopri5" else integ.bs32
+        return explicit(ta, x0, tb, t_out, A, inp, opts.rtol, atol, 0.0, opts.max_step_s, opts.max_steps, STATE_BOUNDS, x_out)
     return integ.ros34pw2(ta, x0, tb, t_out, A, inp, opts.rtol, atol, 0.0, opts.max_step_s, opts.max_steps, STATE_BOUNDS, x_out,
                           opts.jacobian_reuse)
 
@@ -296,18 +300,18 @@ def _integrate_phases(A, inp, opts, atol, x0, t_out, x_out, t0, t1, t_impact):
     from footwell.numerics import integrators as integ
 
     if t_impact is None:
-        return _run_integrator(opts.method, A, inp, opts, atol, x0, t0, t1, t_out, x_out)
+        return run_integrator(opts.method, A, inp, opts, atol, x0, t0, t1, t_out, x_out)
     k = int(np.searchsorted(t_out, t_impact, side="right"))  # rows at or before the impact
     t_a = np.append(t_out[:k], t_impact)  # one extra row: the state at the impact
     x_a = np.zeros((t_a.size, x0.size))
-    code, n_a, t_last, bad, nfev, nacc, nrej = _run_integrator(opts.pre_impact_method, A, inp, opts, atol, x0, t0, t_impact, t_a, x_a)
+    code, n_a, t_last, bad, nfev, nacc, nrej = run_integrator(opts.pre_impact_method, A, inp, opts, atol, x0, t0, t_impact, t_a, x_a)
     x_out[: min(n_a, k)] = x_a[: min(n_a, k)]
     if code != integ.SUCCESS:
         return code, min(n_a, k), t_last, bad, nfev, nacc, nrej
     xb0 = x_a[-1].copy()
     t_b = np.ascontiguousarray(t_out[k:])
     x_b = np.zeros((t_b.size, x0.size))
-    code, n_b, t_last, bad, f2, a2, r2 = _run_integrator(opts.method, A, inp, opts, atol, xb0, t_impact, t1, t_b, x_b)
+    code, n_b, t_last, bad, f2, a2, r2 = run_integrator(opts.method, A, inp, opts, atol, xb0, t_impact, t1, t_b, x_b)
     x_out[k : k + n_b] = x_b[:n_b]
     return code, k + n_b, t_last, bad, nfev + f2, nacc + a2, nrej + r2
 

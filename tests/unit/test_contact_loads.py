@@ -1,10 +1,11 @@
-"""The grouped (fast) contact sum gives the same segment loads as the per-point reference, and
-the state derivative is the same with and without outputs."""
+"""The grouped (fast) contact sum gives the same segment loads, region outputs and deepest
+penetrations as the per-point reference, and the state derivative is the same with and
+without outputs."""
 
 import numpy as np
 
 from footwell.experiments.crash import default_pulse
-from footwell.model.assembly import contact_groups
+from footwell.model.assembly import REGIONS, contact_groups
 from footwell.numerics.contact_loads import contact_loads_grouped, contact_loads_per_point
 from footwell.numerics.rhs import NOUT, evaluate, new_workspace
 from footwell.physics.skeleton_gait2d import frames_cs
@@ -23,12 +24,13 @@ def random_states(model, rng, n):
     return xs
 
 
-def loads(fn, A, x, vd, vv, *extra):
+def loads(fn, A, x, vd, vv):
     _, omega, origin, ovel, cs, sn = frames_cs(x[:9], x[9:18], A.joint_offset)
     seg_f = np.zeros((7, 2))
     seg_mo = np.zeros(7)
-    fn(A, cs, sn, origin, omega, ovel, vd, vv, seg_f, seg_mo, *extra)
-    return seg_f, seg_mo
+    out = np.zeros(NOUT)
+    pens = fn(A, cs, sn, origin, omega, ovel, vd, vv, seg_f, seg_mo, out, True, 0)
+    return seg_f, seg_mo, out[: 3 * len(REGIONS)], np.array(pens)
 
 
 def test_contact_groups_cover_every_point_once(model):
@@ -40,8 +42,8 @@ def test_contact_groups_cover_every_point_once(model):
         assert len(set(A.cp_seg[i0:i1])) == 1 and len(set(A.cp_law[i0:i1])) == 1
         assert np.all(A.cp_surf_lo[i0:i1] == lo) and np.all(A.cp_surf_hi[i0:i1] == hi)
     # runs are split where a property changes, even for a point subset
-    sub = contact_groups(np.array([1, 1, 3, 3, 1]), np.zeros(5, int), np.zeros(5, int), np.ones(5, int))
-    assert sub.tolist() == [[0, 2, 0, 1], [2, 4, 0, 1], [4, 5, 0, 1]]
+    sub = contact_groups(np.array([1, 1, 3, 3, 1, 1]), np.zeros(6, int), np.zeros(6, int), np.ones(6, int), np.array([0, 0, 0, 0, 0, 2]))
+    assert sub.tolist() == [[0, 2, 0, 1], [2, 4, 0, 1], [4, 5, 0, 1], [5, 6, 0, 1]]
 
 
 def test_grouped_contact_loads_equal_the_per_point_reference(model, rng):
@@ -50,11 +52,13 @@ def test_grouped_contact_loads_equal_the_per_point_reference(model, rng):
     n_loaded = 0
     for x in xs:
         vd, vv = rng.uniform(-0.05, 0.3), rng.uniform(-10.0, 0.0)
-        f_ref, mo_ref = loads(contact_loads_per_point, A, x, vd, vv, np.zeros(NOUT), False, 0)
-        f_grp, mo_grp = loads(contact_loads_grouped, A, x, vd, vv)
+        f_ref, mo_ref, reg_ref, pen_ref = loads(contact_loads_per_point, A, x, vd, vv)
+        f_grp, mo_grp, reg_grp, pen_grp = loads(contact_loads_grouped, A, x, vd, vv)
         scale = 1.0 + np.abs(f_ref).max()
         np.testing.assert_allclose(f_grp, f_ref, rtol=0, atol=1e-9 * scale)
         np.testing.assert_allclose(mo_grp, mo_ref, rtol=0, atol=1e-9 * scale)
+        np.testing.assert_allclose(reg_grp, reg_ref, rtol=0, atol=1e-9 * scale)
+        np.testing.assert_allclose(pen_grp, pen_ref, rtol=0, atol=1e-12)
         n_loaded += np.abs(f_ref).max() > 1.0
     assert n_loaded > 200  # the comparison is not between zeros
 

@@ -75,7 +75,7 @@ def test_ankle_joint_force_in_static_equilibrium(model):
     assert o["F_AJC_N"] > o["F_AJ_N"] and o["F_AJC_N"] <= o["F_AJ_N"] + o["F_AT_N"] + 1e-9
 
 
-@pytest.mark.parametrize("method", ["dopri5", "ros34pw2"])
+@pytest.mark.parametrize("method", ["bs32", "dopri5", "ros34pw2"])
 def test_compiled_integrators_agree_with_scipy(model, method):
     x0 = design_state(model)
     sc = Scenario(activations={"vasti": 0.2, "gastrocnemius": 0.25}, initial_state=x0, pulse=PULSE, impact_time_s=0.02, end_time_s=0.12,

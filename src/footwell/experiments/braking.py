@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from footwell.model.schema import MUSCLE_NAMES
-from footwell.simulation import STATE_BOUNDS, Scenario, SolverOptions, design_state, make_inputs
+from footwell.simulation import Scenario, SolverOptions, design_state, make_inputs, run_integrator
 
 NMUS = len(MUSCLE_NAMES)
 
@@ -84,7 +84,7 @@ class BrakingEvaluation:
 def simulate_braking(model, activations: np.ndarray, x0: np.ndarray, targets: BrakingTargets = BrakingTargets(),
                      solver: SolverOptions = BRAKING_SOLVER) -> BrakingEvaluation:
     """One static-braking simulation (no crash) from x0 with constant activations."""
-    from footwell.numerics.integrators import STATUS_TEXT, SUCCESS, dopri5, ros34pw2
+    from footwell.numerics.integrators import STATUS_TEXT, SUCCESS
     from footwell.numerics.rhs import OUT, outputs_along
 
     a = np.clip(np.asarray(activations, float), 0.0, 1.0)
@@ -95,10 +95,7 @@ def simulate_braking(model, activations: np.ndarray, x0: np.ndarray, targets: Br
     x_out = np.zeros((t_out.size, x0.size))
     atol = np.full(x0.size, solver.atol)
     A = model.arrays
-    if solver.method == "dopri5":
-        code, n, *_ = dopri5(0.0, x0, T, t_out, A, inp, solver.rtol, atol, 0.0, solver.max_step_s, solver.max_steps, STATE_BOUNDS, x_out)
-    else:
-        code, n, *_ = ros34pw2(0.0, x0, T, t_out, A, inp, solver.rtol, atol, 0.0, solver.max_step_s, solver.max_steps, STATE_BOUNDS, x_out, solver.jacobian_reuse)
+    code, n, *_ = run_integrator(solver.method, A, inp, solver, atol, x0, 0.0, T, t_out, x_out)
     if code != SUCCESS or n < t_out.size:
         return BrakingEvaluation(a, x_out[max(n - 1, 0)], math.nan, math.nan, math.nan, math.inf, math.inf, False, False, STATUS_TEXT[code])
     out = outputs_along(t_out, x_out, A, inp)

@@ -115,14 +115,18 @@ def foot_point_coordinates(seg: dict, contact: dict) -> tuple[np.ndarray, np.nda
     return np.column_stack([x, np.full(n, hy)]), rear
 
 
-def contact_groups(cp_seg, cp_law, cp_surf_lo, cp_surf_hi) -> np.ndarray:
-    """Contiguous runs of contact points with the same segment, law and surfaces:
+def contact_groups(cp_seg, cp_law, cp_surf_lo, cp_surf_hi, cp_region) -> np.ndarray:
+    """Contiguous runs of contact points with the same segment, law, surfaces and output region:
     (n_groups, 4) rows [first point, end point (exclusive), first surface, end surface]."""
     rows = []
     n = len(cp_seg)
     start = 0
+
+    def key(i):
+        return cp_seg[i], cp_law[i], cp_surf_lo[i], cp_surf_hi[i], cp_region[i]
+
     for i in range(1, n + 1):
-        if i == n or (cp_seg[i], cp_law[i], cp_surf_lo[i], cp_surf_hi[i]) != (cp_seg[start], cp_law[start], cp_surf_lo[start], cp_surf_hi[start]):
+        if i == n or key(i) != key(start):
             rows.append([start, i, cp_surf_lo[start], cp_surf_hi[start]])
             start = i
     return np.array(rows, dtype=np.int64).reshape(-1, 4)
@@ -218,7 +222,7 @@ def assemble(model) -> ModelArrays:
         cp_surf_hi=np.array(hi, dtype=np.int64),
         cp_k=np.array(k, dtype=np.float64),
         cp_c=np.array(cc, dtype=np.float64),
-        cp_groups=contact_groups(cp_seg, cp_law, lo, hi),
+        cp_groups=contact_groups(cp_seg, cp_law, lo, hi, cp_region),
         foot_law=np.array([fc["a_N_per_m_b"], fc["b"], fc["c_N"], fc["d"], fc["e"], c["foot_contact_regularisation"]["velocity_m_per_s"]]),
         surfaces=surfaces,
         surf_frame=surface_frames(surfaces),

@@ -9,13 +9,13 @@ force ``seg_f`` (N) and its moment about the world origin ``seg_mo`` (N m).
 
 Two versions compute the same sums:
 
-* :func:`contact_loads_per_point` visits the points one by one and also fills the per-region
-  outputs and the deepest penetrations. Used for outputs; the reference.
-* :func:`contact_loads_grouped` visits contiguous groups of points that share segment, law and
-  surfaces (:func:`footwell.model.assembly.contact_groups`), with the segment's and the
+* :func:`contact_loads_per_point` visits the points one by one: the reference, plain and
+  easy to read.
+* :func:`contact_loads_grouped` visits contiguous groups of points that share segment, law,
+  surfaces and output region (:func:`footwell.model.assembly.contact_groups`), with the segment's and the
   surface's constants taken out of the inner loop, and evaluates the linear law's groups
   without branches (``linear_spring_damper`` and ``smooth_coulomb_friction`` written out as
-  selects) so that the compiler can vectorise them. Used by the integrators.
+  selects). Used by the state derivative; twice as fast.
   tests/unit/test_contact_loads.py checks that both give the same loads.
 """
 
@@ -95,9 +95,9 @@ def contact_loads_per_point(m, cs, sn, origin, omega, ovel, vd, vv, seg_f, seg_m
 
 
 @njit_noalloc
-def contact_loads_grouped(m, cs, sn, origin, omega, ovel, vd, vv, seg_f, seg_mo):
-    """Add every contact point's load to seg_f and seg_mo, group by group (same sums as
-    :func:`contact_loads_per_point`, in another order)."""
+def contact_loads_grouped(m, cs, sn, origin, omega, ovel, vd, vv, seg_f, seg_mo, out, want_out, o_reg):
+    """Same loads, outputs and returns as :func:`contact_loads_per_point`, summed group by group
+    (another order of the same sums)."""
     surf = m.surfaces
     frame = m.surf_frame
     groups = m.cp_groups
@@ -108,8 +108,11 @@ def contact_loads_grouped(m, cs, sn, origin, omega, ovel, vd, vv, seg_f, seg_mo)
     cp_law = m.cp_law
     cp_k = m.cp_k
     cp_c = m.cp_c
+    cp_region = m.cp_region
     mu = m.mu
     v_fric = m.v_friction
+    max_pen_foot = 0.0
+    max_pen_seat = 0.0
     for g in range(groups.shape[0]):
         i0 = groups[g, 0]
         i1 = groups[g, 1]
@@ -123,7 +126,9 @@ def contact_loads_grouped(m, cs, sn, origin, omega, ovel, vd, vv, seg_f, seg_mo)
         ovy = ovel[s, 1]
         sfx = 0.0
         sfy = 0.0
+        sfn = 0.0
         smo = 0.0
+        deepest = 0.0
         for j in range(groups[g, 2], groups[g, 3]):
             ux = frame[j, 0]
             uy = frame[j, 1]
@@ -142,6 +147,7 @@ def contact_loads_grouped(m, cs, sn, origin, omega, ovel, vd, vv, seg_f, seg_mo)
                     dist = rx * nx + ry * ny
                     if along < 0.0 or along > length or dist >= 0.0:
                         continue
+                    deepest = max(deepest, -dist)
                     rvx = ovx - w * ly
                     rvy = ovy + w * lx
                     fn = foot_contact_wright1998(-dist, -(rvx * nx + rvy * ny), fa, fb, fc, fd, fe, fv)
@@ -152,6 +158,7 @@ def contact_loads_grouped(m, cs, sn, origin, omega, ovel, vd, vv, seg_f, seg_mo)
                     fy = fn * ny + ft * uy
                     sfx += fx
                     sfy += fy
+                    sfn += fn
                     smo += lx * fy - ly * fx  # about the segment origin; shifted below
             else:
                 for i in range(i0, i1):
@@ -161,19 +168,30 @@ def contact_loads_grouped(m, cs, sn, origin, omega, ovel, vd, vv, seg_f, seg_mo)
                     ry = oy + ly - sy
                     along = rx * ux + ry * uy
                     dist = rx * nx + ry * ny
+                    inside = along >= 0.0 and along <= length and dist < 0.0
+                    deepest = max(deepest, -dist if inside else 0.0)
                     rvx = ovx - w * ly
                     rvy = ovy + w * lx
                     fn = cp_k[i] * (-dist) - cp_c[i] * (rvx * nx + rvy * ny)
-                    loaded = along >= 0.0 and along <= length and dist < 0.0 and fn > 0.0
-                    fn = fn if loaded else 0.0
+                    fn = fn if (inside and fn > 0.0) else 0.0
                     vt = rvx * ux + rvy * uy
                     ft = -mu * fn * vt / math.sqrt(vt * vt + v_fric * v_fric)
                     fx = fn * nx + ft * ux
                     fy = fn * ny + ft * uy
                     sfx += fx
                     sfy += fy
+                    sfn += fn
                     smo += lx * fy - ly * fx
         seg_f[s, 0] += sfx
         seg_f[s, 1] += sfy
         seg_mo[s] += smo + ox * sfy - oy * sfx
-
+        if cp_law[i0] == LAW_FOOT:
+            max_pen_foot = max(max_pen_foot, deepest)
+        else:
+            max_pen_seat = max(max_pen_seat, deepest)
+        if want_out:
+            r = cp_region[i0]
+            out[o_reg + 3 * r] += sfx
+            out[o_reg + 3 * r + 1] += sfy
+            out[o_reg + 3 * r + 2] += sfn
+    return max_pen_foot, max_pen_seat

@@ -9,7 +9,9 @@ scipy.integrate.solve_ivp at tight tolerance.
 
 * ``dopri5``: explicit Runge-Kutta 5(4) of Dormand & Prince with the PI step control and the
   4th-order dense output of Hairer, Norsett & Wanner (Solving ODEs I, sec. II.4-II.6, code
-  DOPRI5). The default for crash simulations.
+  DOPRI5).
+* ``bs32``: the explicit Bogacki-Shampine 3(2) pair, FSAL, Hermite dense output. The default
+  for the crash phase, whose steps are limited by stability rather than accuracy (see there).
 * ``ros34pw2``: the 4-stage, 3rd-order Rosenbrock-W method ROS34PW2 of Rang & Angermann
   (2005, BIT 45:761), stiffly accurate, with an embedded 2nd-order solution. As a W-method it
   keeps its order with an approximate Jacobian, so the finite-difference Jacobian is reused over
@@ -69,6 +71,11 @@ _D7 = 69997945.0 / 29380423.0
 
 
 CONTINUE = -1
+
+# Bogacki-Shampine 3(2): third-order weights (c = 0, 1/2, 3/4, 1; a32 = 3/4) and the
+# difference to the embedded second-order weights (7/24, 1/4, 1/3, 1/8)
+_BS_B1, _BS_B2, _BS_B3 = 2.0 / 9.0, 1.0 / 3.0, 4.0 / 9.0
+_BS_E1, _BS_E2, _BS_E3, _BS_E4 = -5.0 / 72.0, 1.0 / 12.0, 1.0 / 9.0, -1.0 / 8.0
 
 
 @njit
@@ -252,6 +259,118 @@ def dopri5(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bound
             hnew = h / min(10.0, fac11 / 0.9)
             nrej += 1
             h = hnew
+    return SUCCESS, iout, t, -1, nfev, nacc, nrej
+
+
+@njit
+def bs32(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bounds, x_out):
+    """Integrate dx/dt = f(t, x) with the Bogacki-Shampine 3(2) pair (Bogacki & Shampine 1989,
+    Appl. Math. Lett. 2:321; scipy's RK23), first same as last: three new evaluations a step.
+
+    Why this low order: in the crash the step is limited by stability, not accuracy. The
+    forefoot held by sticky friction is a damper with a real eigenvalue of -1e4 to -1e5 1/s
+    (docs/performance.md). On the negative real axis BS3 is stable up to h|lambda| = 2.51 for
+    3 evaluations, DOPRI5 up to 3.31 for 6: per evaluation BS3 goes 1.5 times as far. Output
+    by Hermite-cubic interpolation (third order, matching the method). Step control: error of
+    the embedded 2nd-order solution in the RMS norm of :func:`dopri5`, factor 0.9 e^(-1/3)
+    within [0.2, 5], and no growth right after a rejection. Same arguments and returns as
+    :func:`dopri5`.
+    """
+    n = x0.shape[0]
+    nout = t_out.shape[0]
+    dummy = np.empty(1)
+    ws = new_workspace()
+    y = x0.copy()
+    y1 = np.empty(n)
+    ytmp = np.empty(n)
+    k1 = np.empty(n)
+    k2 = np.empty(n)
+    k3 = np.empty(n)
+    k4 = np.empty(n)
+    err = np.empty(n)
+    t = t0
+    nfev = 0
+    nacc = 0
+    nrej = 0
+    iout = _fill_remaining(0, y, x_out, t_out, t0)
+    if evaluate(t, y, m, inp, ws, k1, dummy, False) != STATUS_OK:
+        return RHS_FAILED, iout, t, -1, 1, 0, 0
+    nfev += 1
+    h = h0
+    if h <= 0.0:
+        d0 = 0.0
+        d1 = 0.0
+        for i in range(n):
+            sc = atol[i] + rtol * abs(y[i])
+            d0 += (y[i] / sc) ** 2
+            d1 += (k1[i] / sc) ** 2
+        d0 = math.sqrt(d0 / n)
+        d1 = math.sqrt(d1 / n)
+        h = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
+    h = min(h, h_max)
+    rejected_last = False
+    steps = 0
+    while t < t_end:
+        code, h = _limit_step(t, t_end, h, steps, max_steps)
+        if code != CONTINUE:
+            if code == SUCCESS:
+                iout = _fill_remaining(iout, y, x_out, t_out, t_end)
+                t = t_end
+            return code, iout, t, -1, nfev, nacc, nrej
+        steps += 1
+        for i in range(n):
+            ytmp[i] = y[i] + 0.5 * h * k1[i]
+        st = evaluate(t + 0.5 * h, ytmp, m, inp, ws, k2, dummy, False)
+        for i in range(n):
+            ytmp[i] = y[i] + 0.75 * h * k2[i]
+        st |= evaluate(t + 0.75 * h, ytmp, m, inp, ws, k3, dummy, False)
+        for i in range(n):
+            y1[i] = y[i] + h * (_BS_B1 * k1[i] + _BS_B2 * k2[i] + _BS_B3 * k3[i])
+        st |= evaluate(t + h, y1, m, inp, ws, k4, dummy, False)
+        nfev += 3
+        if st != STATUS_OK:
+            h *= 0.25
+            nrej += 1
+            rejected_last = True
+            if h < H_MIN:
+                return RHS_FAILED, iout, t, -1, nfev, nacc, nrej
+            continue
+        for i in range(n):
+            err[i] = h * (_BS_E1 * k1[i] + _BS_E2 * k2[i] + _BS_E3 * k3[i] + _BS_E4 * k4[i])
+        e = _error_norm(err, y, y1, rtol, atol)
+        if not math.isfinite(e):
+            h *= 0.25
+            nrej += 1
+            rejected_last = True
+            continue
+        fac = 0.9 * (1.0 / max(e, 1e-10)) ** (1.0 / 3.0)
+        if e <= 1.0:
+            nacc += 1
+            while iout < nout and t_out[iout] <= t + h:
+                th = (t_out[iout] - t) / h
+                h00 = (1.0 + 2.0 * th) * (1.0 - th) ** 2
+                h10 = th * (1.0 - th) ** 2
+                h01 = th * th * (3.0 - 2.0 * th)
+                h11 = th * th * (th - 1.0)
+                for i in range(n):
+                    x_out[iout, i] = h00 * y[i] + h10 * h * k1[i] + h01 * y1[i] + h11 * h * k4[i]
+                iout += 1
+            t = t + h
+            for i in range(n):
+                y[i] = y1[i]
+                k1[i] = k4[i]
+            bad = _check_state(y, bounds)
+            if bad >= 0:
+                return (NONFINITE_STATE if bad < n else OUT_OF_BOUNDS), iout, t, bad, nfev, nacc, nrej
+            hn = h * min(5.0, max(0.2, fac))
+            if rejected_last:
+                hn = min(hn, h)
+            rejected_last = False
+            h = min(hn, h_max)
+        else:
+            nrej += 1
+            rejected_last = True
+            h = h * max(0.2, fac)
     return SUCCESS, iout, t, -1, nfev, nacc, nrej
 
 

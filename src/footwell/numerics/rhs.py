@@ -22,7 +22,7 @@ from footwell.model.layout import NMUS, NX, STATE_NAMES  # noqa: F401 (re-export
 from footwell.model.schema import MUSCLE_NAMES
 from footwell.numerics.compile import njit, njit_noalloc
 from footwell.numerics.linalg import cholesky_solve_inplace
-from footwell.numerics.contact_loads import contact_loads_grouped, contact_loads_per_point
+from footwell.numerics.contact_loads import contact_loads_grouped
 from footwell.physics.contact_laws import belt_tension
 from footwell.physics.muscle_hill_gerritsen1998 import ce_velocity, force_length, see_force
 from footwell.physics.passive_riener_edrich1999 import riener_edrich_moments
@@ -137,12 +137,7 @@ def evaluate(t, x, m, inp, ws, dx, out, want_out):
     frame = m.surf_frame
 
     # ---- contact points ----
-    max_pen_foot = 0.0
-    max_pen_seat = 0.0
-    if want_out:
-        max_pen_foot, max_pen_seat = contact_loads_per_point(m, cs, sn, origin, omega, ovel, vd, vv, seg_f, seg_mo, out, True, _O_REG)
-    else:
-        contact_loads_grouped(m, cs, sn, origin, omega, ovel, vd, vv, seg_f, seg_mo)
+    max_pen_foot, max_pen_seat = contact_loads_grouped(m, cs, sn, origin, omega, ovel, vd, vv, seg_f, seg_mo, out, want_out, _O_REG)
 
     # ---- belts (on the HAT) ----
     if inp.belts_on:

@@ -25,9 +25,11 @@ def foot_contact_wright1998(p, pdot, a, b, c, d, e, v_reg):
     """
     if p <= 0.0:
         return 0.0
-    lp = math.log(p)  # p^b and p^d share one logarithm (the law is evaluated at every loaded point)
+    # p^b and p^d share one logarithm, and p^d (pdot^2 + v^2)^((e-1)/2) is one exponential:
+    # two logarithms and two exponentials at every loaded point
+    lp = math.log(p)
     elastic = a * math.exp(b * lp)
-    damping = c * math.exp(d * lp) * pdot * math.exp(0.5 * (e - 1.0) * math.log(pdot * pdot + v_reg * v_reg))
+    damping = c * pdot * math.exp(d * lp + 0.5 * (e - 1.0) * math.log(pdot * pdot + v_reg * v_reg))
     f = elastic + damping
     return f if f > 0.0 else 0.0
 
