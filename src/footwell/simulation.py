@@ -26,7 +26,7 @@ from footwell.model.layout import COORDINATE_NAMES, NMUS, NQ, NX, STATE_NAMES
 from footwell.model.schema import MUSCLE_NAMES
 from footwell.physics.skeleton_gait2d import frames, point_world
 from footwell.physics.vehicle_pulse import Pulse
-METHODS = ("bs32", "dopri5", "ros34pw2")
+METHODS = ("auto", "bs32", "dopri5", "ros34pw2")
 
 
 @dataclass(frozen=True)
@@ -39,8 +39,8 @@ class SolverOptions:
     sticky friction) is integrated by ``pre_impact_method`` and the integration restarts at
     the impact, where the pulse's kink would otherwise fall inside a step."""
 
-    method: str = "bs32"
-    pre_impact_method: str = "ros34pw2"
+    method: str = "auto"
+    pre_impact_method: str = "auto"
     rtol: float = 1e-6
     atol: float = 1e-8
     max_step_s: float = 0.01
@@ -287,11 +287,14 @@ def run_integrator(method, A, inp, opts, atol, x0, ta, tb, t_out, x_out):
     x_out; returns its (code, rows written, last time, bad index, nfev, accepted, rejected)."""
     from footwell.numerics import integrators as integ
 
-    if method in ("dopri5", "bs32"):
-        explicit = integ.dopri5 if method == "dopri5" else integ.bs32
-        return explicit(ta, x0, tb, t_out, A, inp, opts.rtol, atol, 0.0, opts.max_step_s, opts.max_steps, STATE_BOUNDS, x_out)
-    return integ.ros34pw2(ta, x0, tb, t_out, A, inp, opts.rtol, atol, 0.0, opts.max_step_s, opts.max_steps, STATE_BOUNDS, x_out,
-                          opts.jacobian_reuse)
+    args = (ta, x0, tb, t_out, A, inp, opts.rtol, atol, 0.0, opts.max_step_s, opts.max_steps, STATE_BOUNDS, x_out)
+    if method == "dopri5":
+        return integ.dopri5(*args)
+    if method == "bs32":
+        return integ.bs32(*args, False, np.empty(x0.size), np.empty(1))
+    if method == "ros34pw2":
+        return integ.ros34pw2(*args, opts.jacobian_reuse, False, np.empty(x0.size), np.empty(1))
+    return integ.auto_switching(*args, opts.jacobian_reuse)
 
 
 def _integrate_phases(A, inp, opts, atol, x0, t_out, x_out, t0, t1, t_impact):

@@ -46,7 +46,7 @@ def test_quick_reproduction_writes_everything(quick_run):
     ts = read_timeseries_csv(out / "timeseries_MX.csv")
     assert list(ts) == list(TIMESERIES_COLUMNS)
     assert ts["time_s"][0] == 0.0 and ts["time_s"][-1] == pytest.approx(0.3)
-    assert np.max(ts["F_AT_N"]) >= s["scenarios"]["MX"]["peak_F_AT_N"] - 1e-6
+    assert np.max(ts["F_AT_N"]) >= s["scenarios"]["MX"]["peak_F_AT_N"] - 1e-3  # the CSV keeps 4 decimals
 
 
 @pytest.mark.slow

@@ -75,7 +75,7 @@ def test_ankle_joint_force_in_static_equilibrium(model):
     assert o["F_AJC_N"] > o["F_AJ_N"] and o["F_AJC_N"] <= o["F_AJ_N"] + o["F_AT_N"] + 1e-9
 
 
-@pytest.mark.parametrize("method", ["bs32", "dopri5", "ros34pw2"])
+@pytest.mark.parametrize("method", ["auto", "bs32", "dopri5", "ros34pw2"])
 def test_compiled_integrators_agree_with_scipy(model, method):
     x0 = design_state(model)
     sc = Scenario(activations={"vasti": 0.2, "gastrocnemius": 0.25}, initial_state=x0, pulse=PULSE, impact_time_s=0.02, end_time_s=0.12,
@@ -104,3 +104,21 @@ def test_interior_follows_the_double_integral_of_the_pulse(model):
     d_ref[after] = PULSE.displacement_m()[-1] + PULSE.velocity_m_per_s()[-1] * (tau[after] - PULSE.duration_s)
     np.testing.assert_allclose(r.outputs["vehicle_x_m"], d_ref, atol=1e-6)
     np.testing.assert_allclose(r.outputs["vehicle_vx_m_per_s"][-1], -PULSE.delta_v_m_per_s, rtol=1e-12)
+
+
+def test_auto_switching_goes_implicit_when_stiff_and_agrees_with_each_method(model):
+    """Settling into the seat: first a transient (explicit is cheaper), then sticky friction
+    (stiff). 'auto' must take far fewer steps than the explicit method alone, end where both
+    single methods end, and start explicitly (its first steps equal BS3's)."""
+    x0 = design_state(model)
+    runs = {}
+    for method in ("auto", "bs32", "ros34pw2"):
+        sc = Scenario(activations={"vasti": 0.3, "soleus": 0.2}, initial_state=x0, pulse=None, end_time_s=0.6,
+                      solver=SolverOptions(method=method, output_interval_s=1e-3, max_step_s=0.05))
+        runs[method] = simulate(model, sc)
+        assert runs[method].success
+    auto, bs3, ros = runs["auto"], runs["bs32"], runs["ros34pw2"]
+    assert auto.stats["n_accepted"] + auto.stats["n_rejected"] < 0.5 * (bs3.stats["n_accepted"] + bs3.stats["n_rejected"])
+    np.testing.assert_allclose(auto.x[-1, :9], bs3.x[-1, :9], atol=1e-5)
+    np.testing.assert_allclose(auto.x[-1, :9], ros.x[-1, :9], atol=1e-5)
+    np.testing.assert_array_equal(auto.x[:10], bs3.x[:10])

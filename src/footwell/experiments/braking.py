@@ -53,7 +53,7 @@ class BrakingTargets:
 
 #: integrator settings of the braking simulations: the sticky friction makes the settling
 #: stability-limited, so DOPRI5 at a modest tolerance is already accurate to ~1e-9
-BRAKING_SOLVER = SolverOptions(method="ros34pw2", rtol=1e-6, atol=1e-8, max_step_s=0.05, output_interval_s=0.05, jacobian_reuse=20)
+BRAKING_SOLVER = SolverOptions(method="auto", rtol=1e-6, atol=1e-8, max_step_s=0.05, output_interval_s=0.05, jacobian_reuse=20)
 
 
 @dataclass

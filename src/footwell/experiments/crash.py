@@ -20,7 +20,7 @@ from footwell.simulation import NQ, Scenario, SimulationResult, SolverOptions, l
 
 #: the default crash integrator: explicit Dormand-Prince; the convergence test shows the peaks
 #: do not move when its tolerances are tightened 100x
-CRASH_SOLVER = SolverOptions(method="bs32", rtol=1e-6, atol=1e-8, max_step_s=1e-3, output_interval_s=1e-4)
+CRASH_SOLVER = SolverOptions(method="auto", rtol=1e-6, atol=1e-8, max_step_s=1e-3, output_interval_s=1e-4)
 
 PEAK_SERIES = ("F_RF_N", "F_AT_N", "F_AJ_N", "F_AJC_N")
 

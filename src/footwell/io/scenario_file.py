@@ -66,7 +66,7 @@ SCENARIO_SPEC = Spec(
                         cited=False, optional=True),
         "solver": Block(
             {
-                "method": Text(("bs32", "dopri5", "ros34pw2"), default="bs32"),
+                "method": Text(("auto", "bs32", "dopri5", "ros34pw2"), default="auto"),
                 "rtol": Num("1", 1e-13, 1e-2, default=1e-6),
                 "atol": Num("1", 1e-15, 1e-2, default=1e-8),
                 "max_step_s": Num("s", 1e-7, 1.0, default=1e-3),

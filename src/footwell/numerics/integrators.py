@@ -39,6 +39,8 @@ STEP_TOO_SMALL = 2
 RHS_FAILED = 3
 OUT_OF_BOUNDS = 4
 NONFINITE_STATE = 5
+#: internal: a switching integrator handed over to the other method (never returned by auto)
+SWITCH = 6
 
 #: smallest step (s) before a run is stopped: the model's fastest physical time scales are
 #: ~10 us, so a step of 0.1 ps means the solution is blowing up or the model is broken
@@ -263,7 +265,7 @@ def dopri5(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bound
 
 
 @njit
-def bs32(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bounds, x_out):
+def bs32(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bounds, x_out, switch, y_end, h_end):
     """Integrate dx/dt = f(t, x) with the Bogacki-Shampine 3(2) pair (Bogacki & Shampine 1989,
     Appl. Math. Lett. 2:321; scipy's RK23), first same as last: three new evaluations a step.
 
@@ -274,7 +276,15 @@ def bs32(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bounds,
     by Hermite-cubic interpolation (third order, matching the method). Step control: error of
     the embedded 2nd-order solution in the RMS norm of :func:`dopri5`, factor 0.9 e^(-1/3)
     within [0.2, 5], and no growth right after a rejection. Same arguments and returns as
-    :func:`dopri5`.
+    :func:`dopri5` plus the three below.
+
+    With ``switch``, stiffness is watched as in Hairer's DOPRI5 (Hairer & Wanner, Solving ODEs
+    II, sec. IV.2): every third step, rho = |f(t, y1 - err) - f(t, y1)| / |err| estimates the
+    Jacobian's spectral radius in the direction of the local error, where a stiff mode shows
+    first (one extra evaluation). When h rho > 2 (80 % of the stability bound 2.51) on 8
+    checks before 3 in a row are below it, the run stops with code SWITCH, the state in
+    ``y_end`` and the next step in ``h_end[0]``, for :func:`auto_switching` to go on
+    implicitly.
     """
     n = x0.shape[0]
     nout = t_out.shape[0]
@@ -309,6 +319,8 @@ def bs32(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bounds,
         h = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
     h = min(h, h_max)
     rejected_last = False
+    n_stiff = 0
+    n_nonstiff = 0
     steps = 0
     while t < t_end:
         code, h = _limit_step(t, t_end, h, steps, max_steps)
@@ -366,6 +378,30 @@ def bs32(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bounds,
             if rejected_last:
                 hn = min(hn, h)
             rejected_last = False
+            if switch and nacc % 3 == 0:
+                # every third step, one extra evaluation at the embedded solution y1 - err (same
+                # time as k4): rho = |f(y1 - err) - f(y1)| / |err|
+                for i in range(n):
+                    ytmp[i] = y[i] - err[i]
+                if evaluate(t, ytmp, m, inp, ws, k2, dummy, False) == STATUS_OK:
+                    nfev += 1
+                    num = 0.0
+                    den = 0.0
+                    for i in range(n):
+                        num += (k2[i] - k1[i]) ** 2
+                        den += err[i] ** 2
+                    if den > 0.0 and (h * math.sqrt(num / den) > 2.0):
+                        n_stiff += 1
+                        n_nonstiff = 0
+                        if n_stiff >= 8 and t < t_end:
+                            for i in range(n):
+                                y_end[i] = y[i]
+                            h_end[0] = min(hn, h_max)
+                            return SWITCH, iout, t, -1, nfev, nacc, nrej
+                    else:
+                        n_nonstiff += 1
+                        if n_nonstiff >= 3:
+                            n_stiff = 0
             h = min(hn, h_max)
         else:
             nrej += 1
@@ -431,6 +467,72 @@ def _solve_reduced_w(J, a, nq, S, piv, r, tmp):
         r[i] = (r[i] + tmp[i]) * ia
 
 
+@njit
+def _spectral_radius(J, v, w):
+    """Estimate of the largest |eigenvalue| of J by 12 power iterations from a fixed start
+    (deterministic); v and w are scratch vectors."""
+    n = J.shape[0]
+    for i in range(n):
+        v[i] = 1.0 + 0.1 * i
+    rho = 0.0
+    for _ in range(12):
+        nv = 0.0
+        nold = 0.0
+        for i in range(n):
+            acc = 0.0
+            for j in range(n):
+                acc += J[i, j] * v[j]
+            w[i] = acc
+            nv += acc * acc
+            nold += v[i] * v[i]
+        if nv == 0.0 or nold == 0.0:
+            return 0.0
+        nv = math.sqrt(nv)
+        rho = nv / math.sqrt(nold)
+        for i in range(n):
+            v[i] = w[i] / nv
+    return rho
+
+
+@njit
+def auto_switching(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bounds, x_out, jac_age_max):
+    """Integrate with BS3 while the problem is not stiff and with ROS34PW2 while it is,
+    switching at the tests of :func:`bs32` and :func:`ros34pw2` (as LSODA switches between
+    Adams and BDF formulas). Starts explicitly. Same arguments and returns as :func:`ros34pw2`.
+    """
+    n = x0.shape[0]
+    y = x0.copy()
+    y_end = np.empty(n)
+    h_end = np.empty(1)
+    t = t0
+    h = h0
+    iout = 0
+    nfev = 0
+    nacc = 0
+    nrej = 0
+    explicit = True
+    while True:
+        tt = t_out[iout:]
+        xx = x_out[iout:]
+        budget = max_steps - nacc - nrej
+        if explicit:
+            code, nw, t_last, bad, f, a, r = bs32(t, y, t_end, tt, m, inp, rtol, atol, h, h_max, budget, bounds, xx, True, y_end, h_end)
+        else:
+            code, nw, t_last, bad, f, a, r = ros34pw2(t, y, t_end, tt, m, inp, rtol, atol, h, h_max, budget, bounds, xx, jac_age_max,
+                                                      True, y_end, h_end)
+        iout += nw
+        nfev += f
+        nacc += a
+        nrej += r
+        if code != SWITCH:
+            return code, iout, t_last, bad, nfev, nacc, nrej
+        t = t_last
+        for i in range(n):
+            y[i] = y_end[i]
+        h = h_end[0]
+        explicit = not explicit
+
+
 # ROS34PW2 (Rang & Angermann 2005): A (alpha), Gamma (gamma_ij with gamma on the diagonal), b, b_hat
 _RW_GAMMA = 4.3586652150845900e-1
 _RW_A = np.array([
@@ -458,12 +560,20 @@ RW_GAMMA_ROW = _RW_G.sum(axis=1)
 
 
 @njit
-def ros34pw2(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bounds, x_out, jac_age_max):
+def ros34pw2(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bounds, x_out, jac_age_max, switch, y_end,
+             h_end):
     """Integrate with the Rosenbrock-W method ROS34PW2 (order 3, embedded order 2).
 
     The finite-difference Jacobian (and df/dt) is reused until ``jac_age_max`` steps have been
     accepted with it or a step is rejected. Output by Hermite-cubic interpolation between steps.
-    Same arguments and returns as :func:`dopri5` plus ``jac_age_max``.
+    Same arguments and returns as :func:`dopri5` plus ``jac_age_max`` and the three of
+    :func:`bs32`.
+
+    With ``switch``, the spectral radius rho of each new Jacobian is estimated (power
+    iteration); when h rho < 3 on 25 accepted steps in a row, an explicit BS3 step (stable to
+    h rho = 2.51, 3 evaluations) would cost less than this method's (4 evaluations, a
+    factorisation and the Jacobian's share), and the run stops with code SWITCH as in
+    :func:`bs32`.
     """
     n = x0.shape[0]
     nout = t_out.shape[0]
@@ -504,6 +614,8 @@ def ros34pw2(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bou
     jac_fresh = False
     n_rej_row = 0
     w_h = -1.0
+    rho = 0.0
+    n_explicit_cheaper = 0
     steps = 0
     while t < t_end:
         code, h = _limit_step(t, t_end, h, steps, max_steps)
@@ -532,6 +644,8 @@ def ros34pw2(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bou
             jac_age = 0
             jac_fresh = True
             w_h = -1.0
+            if switch:
+                rho = _spectral_radius(J, ytmp, ftmp)
         if w_h != h:
             if not _factor_reduced_w(J, 1.0 / (h * gam), NQ, W, piv):
                 return RHS_FAILED, iout, t, -1, nfev, nacc, nrej
@@ -602,6 +716,16 @@ def ros34pw2(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bou
             if bad >= 0:
                 return (NONFINITE_STATE if bad < n else OUT_OF_BOUNDS), iout, t, bad, nfev, nacc, nrej
             jac_fresh = False
+            if switch:
+                if h * rho < 3.0:
+                    n_explicit_cheaper += 1
+                    if n_explicit_cheaper >= 25 and t < t_end:
+                        for i in range(n):
+                            y_end[i] = y[i]
+                        h_end[0] = h
+                        return SWITCH, iout, t, -1, nfev, nacc, nrej
+                else:
+                    n_explicit_cheaper = 0
             hn = h * min(4.0, max(0.2, fac))
             if n_rej_row > 0:
                 # no growth right after a rejection (Hairer & Wanner II, sec. IV.8)
