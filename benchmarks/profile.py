@@ -17,9 +17,8 @@ from footwell.experiments.crash import crash_scenarios  # noqa: E402
 from footwell.experiments.reproduce import GRADIENT_START  # noqa: E402
 from footwell.model.assembly import contact_groups  # noqa: E402
 from footwell.model.model import load_model  # noqa: E402
-from footwell.numerics.integrators import dopri5  # noqa: E402
 from footwell.numerics.rhs import evaluate, new_workspace, outputs_along  # noqa: E402
-from footwell.simulation import STATE_BOUNDS, make_inputs, simulate  # noqa: E402
+from footwell.simulation import _impact_time, _integrate_phases, make_inputs, simulate  # noqa: E402
 
 
 
@@ -53,14 +52,14 @@ def main():
     atol = np.full(24, sc.solver.atol)
 
     def integ():
-        dopri5(0.0, sc.initial_state, sc.end_time_s, t_out, A, inp, sc.solver.rtol, atol, 0.0, sc.solver.max_step_s, 10**7, STATE_BOUNDS, x_out)
+        _integrate_phases(A, inp, sc.solver, atol, sc.initial_state, t_out, x_out, 0.0, sc.end_time_s, _impact_time(sc))
 
     total = median_time(lambda: simulate(model, sc))
     ti = median_time(integ)
     to = median_time(lambda: outputs_along(t_out, r.x, A, inp))
     print(f"MN crash simulation (0-0.3 s, {r.stats['nfev']} derivative evaluations, {t_out.size} output samples)")
     print(f"  total simulate()                {1000 * total:7.1f} ms")
-    print(f"  integration (DOPRI5)            {1000 * ti:7.1f} ms  ({1e6 * ti / r.stats['nfev']:.2f} us per evaluation incl. solver)")
+    print(f"  integration ({sc.solver.method}, restart at impact) {1000 * ti:7.1f} ms  ({1e6 * ti / r.stats['nfev']:.2f} us per evaluation incl. solver)")
     print(f"  outputs at the samples          {1000 * to:7.1f} ms")
     print(f"  Python glue (results, series)   {1000 * (total - ti - to):7.1f} ms")
     i = int(np.argmin(np.abs(r.t - 0.114)))

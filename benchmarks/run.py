@@ -23,7 +23,7 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
-from timing import median_time  # noqa: E402
+from timing import median_time, time_stats  # noqa: E402
 
 TARGETS = {
     "rhs_eval_us": ("<=", 10),
@@ -100,11 +100,18 @@ def main(argv=None):
     o = opt_holder["o"]
     a = np.array(list(o.activations.values()))
     x0 = design_state(model)
-    res["braking_sim_ms"] = 1000 * median_time(lambda: simulate_braking(model, a, x0, BrakingTargets(), BRAKING_SOLVER), args.repeats)
-    sc = crash_scenarios(model, o.evaluation.end_state, o.activations)["MN"]
+    med, lo, hi = time_stats(lambda: simulate_braking(model, a, x0, BrakingTargets(), BRAKING_SOLVER), args.repeats)
+    res["braking_sim_ms"] = 1000 * med
+    res["braking_sim_ms_min_max"] = [1000 * lo, 1000 * hi]
+    scenarios = crash_scenarios(model, o.evaluation.end_state, o.activations)
+    sc = scenarios["MN"]
     r = simulate(model, sc)
-    res["crash_sim_ms"] = 1000 * median_time(lambda: simulate(model, sc), args.repeats)
+    med, lo, hi = time_stats(lambda: simulate(model, sc), args.repeats)
+    res["crash_sim_ms"] = 1000 * med
+    res["crash_sim_ms_min_max"] = [1000 * lo, 1000 * hi]
     res["crash_sim_nfev"] = r.stats["nfev"]
+    for name in ("NM", "MX"):
+        res[f"crash_sim_{name}_ms"] = 1000 * median_time(lambda: simulate(model, scenarios[name]), args.repeats)
     # a crash-phase state: MN 50 ms after the impact, feet, seat and belts loaded
     i = int(np.argmin(np.abs(r.t - (sc.impact_time_s + 0.05))))
     xc, tc = r.x[i].copy(), float(r.t[i])
@@ -131,14 +138,14 @@ def main(argv=None):
             res["peak_rss_mb"] = rss
     res["machine"] = {"python": platform.python_version(), "cpus": os.cpu_count(), "platform": platform.platform()}
     res["solvers"] = {
-        "crash": {"method": CRASH_SOLVER.method, "rtol": CRASH_SOLVER.rtol, "atol": CRASH_SOLVER.atol, "max_step_s": CRASH_SOLVER.max_step_s,
+        "crash": {"method": CRASH_SOLVER.method, "pre_impact_method": CRASH_SOLVER.pre_impact_method, "rtol": CRASH_SOLVER.rtol, "atol": CRASH_SOLVER.atol, "max_step_s": CRASH_SOLVER.max_step_s,
                   "output_interval_s": CRASH_SOLVER.output_interval_s},
         "braking": {"method": BRAKING_SOLVER.method, "rtol": BRAKING_SOLVER.rtol, "atol": BRAKING_SOLVER.atol, "jacobian_reuse": BRAKING_SOLVER.jacobian_reuse},
         "baseline": "scipy.integrate.solve_ivp RK45 on benchmarks/baseline_numpy.py, same rtol, atol and max step",
     }
     print(f"{'key':28s} {'value':>12s}   target")
     for k, v in res.items():
-        if isinstance(v, dict):
+        if isinstance(v, (dict, list)):
             continue
         tgt = TARGETS.get(k)
         mark = ""

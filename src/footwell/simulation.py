@@ -209,7 +209,7 @@ class SimulationResult:
 def simulate(model, scenario: Scenario) -> SimulationResult:
     """Run one forward-dynamics simulation of ``scenario`` with ``model``."""
     from footwell.numerics import integrators as integ
-    from footwell.numerics.rhs import OUTPUT_NAMES, outputs_along
+    from footwell.numerics.rhs import OUTPUT_NAMES
 
     opts = scenario.solver
     for name in ("method", "pre_impact_method"):
@@ -232,7 +232,7 @@ def simulate(model, scenario: Scenario) -> SimulationResult:
     code, n_written, t_last, bad, nfev, nacc, nrej = _integrate_phases(A, inp, opts, atol, x0, t_out, x_out, t0, t1, _impact_time(scenario))
     t_s = t_out[:n_written]
     x_s = x_out[:n_written]
-    out = outputs_along(t_s, x_s, A, inp) if n_written else np.zeros((0, len(OUTPUT_NAMES)))
+    out = outputs_in_two_threads(t_s, x_s, A, inp) if n_written else np.zeros((0, len(OUTPUT_NAMES)))
     wall = time.perf_counter() - wall
     failure_var = None
     if bad >= 0:
@@ -272,6 +272,31 @@ def simulate(model, scenario: Scenario) -> SimulationResult:
         failure_time_s=None if code == integ.SUCCESS else float(t_last),
         failure_variable=failure_var,
     )
+
+
+def outputs_in_two_threads(t_s, x_s, A, inp, min_samples: int = 1000):
+    """The outputs at every sample (one state-derivative evaluation each). Long series are
+    split in two halves computed at the same time (the compiled function releases the GIL and
+    every sample is independent, so the result is identical to one pass)."""
+    import threading
+
+    from footwell.numerics.rhs import outputs_along
+
+    n = t_s.shape[0]
+    if n < min_samples:
+        return outputs_along(t_s, x_s, A, inp)
+    k = n // 2
+    parts = {}
+
+    def second_half():
+        parts["b"] = outputs_along(t_s[k:], x_s[k:], A, inp)
+
+    worker = threading.Thread(target=second_half, daemon=True)
+    worker.start()
+    a = outputs_along(t_s[:k], x_s[:k], A, inp)
+    worker.join()
+    b = parts["b"] if "b" in parts else outputs_along(t_s[k:], x_s[k:], A, inp)
+    return np.concatenate([a, b])
 
 
 def _impact_time(scenario: Scenario) -> float | None:

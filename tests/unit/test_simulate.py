@@ -122,3 +122,15 @@ def test_auto_switching_goes_implicit_when_stiff_and_agrees_with_each_method(mod
     np.testing.assert_allclose(auto.x[-1, :9], bs3.x[-1, :9], atol=1e-5)
     np.testing.assert_allclose(auto.x[-1, :9], ros.x[-1, :9], atol=1e-5)
     np.testing.assert_array_equal(auto.x[:10], bs3.x[:10])
+
+
+def test_outputs_in_two_threads_equal_one_pass(model):
+    from footwell.numerics.rhs import outputs_along
+    from footwell.simulation import outputs_in_two_threads
+
+    sc = Scenario(activations={"vasti": 0.3}, pulse=PULSE, impact_time_s=0.02, end_time_s=0.15, solver=SolverOptions(output_interval_s=1e-4))
+    r = simulate(model, sc)
+    inp = make_inputs(model, sc, design_state(model))
+    one = outputs_along(r.t, r.x, model.arrays, inp)
+    two = outputs_in_two_threads(r.t, r.x, model.arrays, inp, min_samples=10)
+    np.testing.assert_array_equal(one, two)
