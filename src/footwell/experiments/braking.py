@@ -51,8 +51,9 @@ class BrakingTargets:
     gap_tolerance_m: float = 0.0005
 
 
-#: integrator settings of the braking simulations: the sticky friction makes the settling
-#: stability-limited, so DOPRI5 at a modest tolerance is already accurate to ~1e-9
+#: integrator settings of the braking simulations: BS3 while the body drops into the seat, then
+#: ROS34PW2 once the sticky friction makes the settling stiff (switched automatically). Kept
+#: tighter than the crash's: the optimiser differentiates these runs by finite differences
 BRAKING_SOLVER = SolverOptions(method="auto", rtol=1e-6, atol=1e-8, max_step_s=0.05, output_interval_s=0.05, jacobian_reuse=20)
 
 

@@ -18,9 +18,10 @@ from footwell.model.schema import MUSCLE_NAMES
 from footwell.physics.vehicle_pulse import KMH, Pulse, analytic_pulse
 from footwell.simulation import NQ, Scenario, SimulationResult, SolverOptions, lce_at_see_slack, simulate
 
-#: the default crash integrator: explicit Dormand-Prince; the convergence test shows the peaks
-#: do not move when its tolerances are tightened 100x
-CRASH_SOLVER = SolverOptions(method="auto", rtol=1e-6, atol=1e-8, max_step_s=1e-3, output_interval_s=1e-4)
+#: the default crash integrator: BS3 and ROS34PW2 switched by stiffness (numerics/integrators.py),
+#: restarted at the impact; tests/integration/test_reproduction.py shows that no peak moves by
+#: more than 1 % (measured: 3e-4) when both tolerances and the braking solver's are tightened 100x
+CRASH_SOLVER = SolverOptions(method="auto", rtol=3e-6, atol=3e-8, max_step_s=1e-3, output_interval_s=1e-4)
 
 PEAK_SERIES = ("F_RF_N", "F_AT_N", "F_AJ_N", "F_AJC_N")
 

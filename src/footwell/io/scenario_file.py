@@ -67,8 +67,8 @@ SCENARIO_SPEC = Spec(
         "solver": Block(
             {
                 "method": Text(("auto", "bs32", "dopri5", "ros34pw2"), default="auto"),
-                "rtol": Num("1", 1e-13, 1e-2, default=1e-6),
-                "atol": Num("1", 1e-15, 1e-2, default=1e-8),
+                "rtol": Num("1", 1e-13, 1e-2, default=3e-6),
+                "atol": Num("1", 1e-15, 1e-2, default=3e-8),
                 "max_step_s": Num("s", 1e-7, 1.0, default=1e-3),
                 "output_interval_s": Num("s", 1e-6, 0.1, default=1e-4),
             },
