@@ -565,7 +565,7 @@ def ros34pw2(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bou
     """Integrate with the Rosenbrock-W method ROS34PW2 (order 3, embedded order 2).
 
     The finite-difference Jacobian (and df/dt) is reused until ``jac_age_max`` steps have been
-    accepted with it or a step is rejected. Output by Hermite-cubic interpolation between steps.
+    accepted with it or a step is rejected. Output by linear interpolation between steps.
     Same arguments and returns as :func:`dopri5` plus ``jac_age_max`` and the three of
     :func:`bs32`.
 
@@ -699,14 +699,13 @@ def ros34pw2(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bou
             nfev += 1
             nacc += 1
             jac_age += 1
+            # linear, not Hermite, interpolation: Hermite's end slopes are lambda times the stiff
+            # components' small deviations, and its overshoot shows as chatter in the friction
+            # forces of the outputs
             while iout < nout and t_out[iout] <= t + h:
                 th = (t_out[iout] - t) / h
-                h00 = (1.0 + 2.0 * th) * (1.0 - th) ** 2
-                h10 = th * (1.0 - th) ** 2
-                h01 = th * th * (3.0 - 2.0 * th)
-                h11 = th * th * (th - 1.0)
                 for i in range(n):
-                    x_out[iout, i] = h00 * y[i] + h10 * h * f0[i] + h01 * ynew[i] + h11 * h * f1[i]
+                    x_out[iout, i] = (1.0 - th) * y[i] + th * ynew[i]
                 iout += 1
             t = t + h
             for i in range(n):
