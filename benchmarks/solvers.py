@@ -1,25 +1,34 @@
 """Why these solvers: `python benchmarks/solvers.py`.
 
-Compares DOPRI5 and ROS34PW2 on the static-braking simulation and on the MN and MX crashes,
-counts DOPRI5's steps at three tolerances (stability- or accuracy-limited?), and prints the
-largest eigenvalues of the state derivative's Jacobian during the MN crash.
+Runs the static-braking simulation and the NM, MN and MX crashes with each compiled method
+(auto = BS3/ROS34PW2 switched by stiffness, the default; bs32; dopri5; ros34pw2) at the default
+tolerances, and prints wall time (median of 3), evaluations, steps and, for the crashes, the
+largest change of a peak against a reference run at 100x tighter tolerances. Then counts
+DOPRI5's steps on the MN crash at three tolerances (stability- or accuracy-limited?) and prints
+the largest eigenvalues of the state derivative's Jacobian during the MN crash.
 """
 
 from __future__ import annotations
 
+import sys
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
 from timing import median_time  # noqa: E402
-from footwell.experiments.braking import BRAKING_SOLVER, BrakingTargets, optimise_gradient, simulate_braking
-from footwell.experiments.crash import CRASH_SOLVER, crash_scenarios
-from footwell.experiments.reproduce import GRADIENT_START
-from footwell.model.model import load_model
-from footwell.numerics.rhs import derivative
-from footwell.simulation import design_state, make_inputs, simulate
+from footwell.experiments.braking import BRAKING_SOLVER, BrakingTargets, optimise_gradient, simulate_braking  # noqa: E402
+from footwell.experiments.crash import CRASH_SOLVER, PEAK_SERIES, crash_scenarios  # noqa: E402
+from footwell.experiments.reproduce import GRADIENT_START  # noqa: E402
+from footwell.model.model import load_model  # noqa: E402
+from footwell.numerics.rhs import derivative  # noqa: E402
+from footwell.simulation import METHODS, Scenario, design_state, make_inputs, simulate  # noqa: E402
 
 
+def crash_peaks(r):
+    return np.array([r.peak(k, 0.064, 0.164)[0] for k in PEAK_SERIES])
 
 
 def main():
@@ -27,27 +36,33 @@ def main():
     opt = optimise_gradient(model, BrakingTargets(), start=GRADIENT_START)
     a = np.array(list(opt.activations.values()))
     x0 = design_state(model)
-    print("static braking, 4 s:")
-    for solver in (BRAKING_SOLVER, replace(BRAKING_SOLVER, method="dopri5", max_step_s=0.01)):
+    print("static braking, 4 s (rtol 1e-6):")
+    for method in METHODS:
+        solver = replace(BRAKING_SOLVER, method=method, pre_impact_method=method)
         ms = 1000 * median_time(lambda: simulate_braking(model, a, x0, BrakingTargets(), solver), 3)
-        sc = crash_scenarios(model, x0, opt.activations)["MN"]
-        r = simulate(model, replace(sc, pulse=None, end_time_s=4.0, solver=replace(solver, output_interval_s=0.05)))
-        print(f"  {solver.method:9s} rtol {solver.rtol:g}: {ms:7.1f} ms, {r.stats['n_accepted']} accepted and {r.stats['n_rejected']} rejected steps, {r.stats['nfev']} evaluations")
-    sc = crash_scenarios(model, opt.evaluation.end_state, opt.activations)
-    print("crashes, 0-0.3 s:")
-    for name in ("MN", "MX"):
-        for solver in (CRASH_SOLVER, replace(CRASH_SOLVER, method="ros34pw2", jacobian_reuse=30)):
-            s = replace(sc[name], solver=solver)
+        r = simulate(model, Scenario(activations=opt.activations, initial_state=x0, pulse=None, end_time_s=4.0,
+                                     solver=replace(solver, output_interval_s=0.5)))
+        st = r.stats
+        print(f"  {method:9s} {ms:7.1f} ms, {st['nfev']:6d} evaluations, {st['n_accepted']:6d} accepted and {st['n_rejected']:5d} rejected steps")
+    scen = crash_scenarios(model, opt.evaluation.end_state, opt.activations)
+    print(f"crashes, 0-0.3 s (rtol {CRASH_SOLVER.rtol:g}; peak change against 100x tighter DOPRI5):")
+    for name in ("NM", "MN", "MX"):
+        ref = crash_peaks(simulate(model, replace(scen[name], solver=replace(CRASH_SOLVER.tightened(100), method="dopri5", pre_impact_method="dopri5"))))
+        for method in METHODS:
+            s = replace(scen[name], solver=replace(CRASH_SOLVER, method=method, pre_impact_method=method if method != "bs32" else "ros34pw2"))
             ms = 1000 * median_time(lambda: simulate(model, s), 3)
             r = simulate(model, s)
-            print(f"  {name} {solver.method:9s}: {ms:7.1f} ms, {r.stats['n_accepted']} accepted and {r.stats['n_rejected']} rejected steps, {r.stats['nfev']} evaluations")
+            change = np.max(np.abs(crash_peaks(r) - ref) / np.maximum(np.abs(ref), 1.0))
+            st = r.stats
+            print(f"  {name} {method:9s} {ms:7.1f} ms, {st['nfev']:6d} evaluations, {st['n_accepted']:6d} accepted and {st['n_rejected']:5d} "
+                  f"rejected steps, peak change {change:.1e}")
     print("DOPRI5 steps on the MN crash at three tolerances:")
     for rt in (1e-4, 1e-5, 1e-6):
-        r = simulate(model, replace(sc["MN"], solver=replace(CRASH_SOLVER, rtol=rt, atol=rt * 1e-2)))
+        r = simulate(model, replace(scen["MN"], solver=replace(CRASH_SOLVER, method="dopri5", pre_impact_method="dopri5", rtol=rt, atol=rt * 1e-2)))
         print(f"  rtol {rt:g}: {r.stats['n_accepted']} accepted steps")
     print("largest eigenvalues of the Jacobian during the MN crash:")
-    r = simulate(model, sc["MN"])
-    inp = make_inputs(model, sc["MN"], sc["MN"].initial_state)
+    r = simulate(model, scen["MN"])
+    inp = make_inputs(model, scen["MN"], scen["MN"].initial_state)
     names = ("x", "y", "HAT", "hip_r", "knee_r", "ankle_r", "hip_l", "knee_l", "ankle_l")
     for t in (0.03, 0.10, 0.13, 0.20):
         i = int(np.argmin(np.abs(r.t - t)))
