@@ -71,3 +71,21 @@ def test_peaks_converge_when_tolerances_tighten_100x(quick_run, model):
             worst = max(worst, rel)
             assert rel < 0.01, (n, k, d, t)
     print(f"\nworst relative change of a peak with 100x tighter tolerances: {worst:.2e}")
+
+
+@pytest.mark.slow
+def test_a_variants_peaks_converge_too(model):
+    """The same check on a sensitivity variant that once failed it: with the toepan at 50 deg
+    the MX hinge force F_AJ chattered by 1-3 % when the Rosenbrock phases were interpolated with
+    Hermite cubics (their end slopes overshoot in the stiff friction mode)."""
+    m50 = model.with_overrides({"vehicle.toepan.angle_deg": 50.0})
+    act = {"vasti": 0.315, "soleus": 0.168}  # about its optimum (docs/reproduction.md, section 5)
+    a = np.array([act.get(k, 0.0) for k in ("glutei", "hamstrings", "rectus_femoris", "vasti", "gastrocnemius", "soleus")])
+    peaks = {}
+    for label, f in (("default", 1.0), ("tight", 100.0)):
+        ev = simulate_braking(m50, a, design_state(m50), BrakingTargets(), BRAKING_SOLVER.tightened(f))
+        sc = crash_scenarios(m50, ev.end_state, act, solver=CRASH_SOLVER.tightened(f))
+        r = run_crashes(m50, {"MX": sc["MX"]})["MX"]
+        peaks[label] = crash_peaks(r, default_pulse(m50).crash_phase_duration_s).peaks
+    for k in PEAK_SERIES:
+        assert abs(peaks["default"][k] - peaks["tight"][k]) < 0.005 * abs(peaks["tight"][k]), (k, peaks)
