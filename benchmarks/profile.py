@@ -40,6 +40,9 @@ def subset(A, mask):
                       cp_groups=contact_groups(A.cp_seg[i], A.cp_law[i], A.cp_surf_lo[i], A.cp_surf_hi[i], A.cp_region[i]))
 
 
+T_STATE = float(sys.argv[1]) if len(sys.argv) > 1 else 0.114
+
+
 def main():
     model = load_model()
     A = model.arrays
@@ -62,7 +65,7 @@ def main():
     print(f"  integration ({sc.solver.method}, restart at impact) {1000 * ti:7.1f} ms  ({1e6 * ti / r.stats['nfev']:.2f} us per evaluation incl. solver)")
     print(f"  outputs at the samples          {1000 * to:7.1f} ms")
     print(f"  Python glue (results, series)   {1000 * (total - ti - to):7.1f} ms")
-    i = int(np.argmin(np.abs(r.t - 0.114)))
+    i = int(np.argmin(np.abs(r.t - T_STATE)))
     x, t = r.x[i].copy(), float(r.t[i])
     n = 20000
     full = median_time(lambda: loop(n, t, x, A, inp)) / n

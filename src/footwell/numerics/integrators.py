@@ -690,7 +690,7 @@ def ros34pw2(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bou
             nrej += 1
             jac_age = jac_age_max + 1
             continue
-        fac = 0.9 * (1.0 / max(e, 1e-10)) ** (1.0 / 3.0)
+        fac = 0.8 * (1.0 / max(e, 1e-10)) ** (1.0 / 3.0)  # safety 0.8: fewer rejections at the contacts' kinks (measured)
         if e <= 1.0:
             if evaluate(t + h, ynew, m, inp, ws, f1, dummy, False) != STATUS_OK:
                 h *= 0.25
