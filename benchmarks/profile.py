@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import sys
+import time
 from pathlib import Path
 
 import numba
@@ -18,7 +19,7 @@ from footwell.experiments.reproduce import GRADIENT_START  # noqa: E402
 from footwell.model.assembly import contact_groups  # noqa: E402
 from footwell.model.model import load_model  # noqa: E402
 from footwell.numerics.rhs import evaluate, new_workspace, outputs_along  # noqa: E402
-from footwell.simulation import _impact_time, _integrate_phases, make_inputs, simulate  # noqa: E402
+from footwell.simulation import _impact_time, _integrate_phases, make_inputs, outputs_in_two_threads, simulate  # noqa: E402
 
 
 
@@ -57,13 +58,23 @@ def main():
     def integ():
         _integrate_phases(A, inp, sc.solver, atol, sc.initial_state, t_out, x_out, 0.0, sc.end_time_s, _impact_time(sc))
 
-    total = median_time(lambda: simulate(model, sc))
-    ti = median_time(integ)
-    to = median_time(lambda: outputs_along(t_out, r.x, A, inp))
+    # the parts are timed in the same rounds (interleaved), so that a change in the machine's
+    # load moves them together; medians over 15 rounds
+    parts = {"total": lambda: simulate(model, sc), "integ": integ, "out1": lambda: outputs_along(t_out, r.x, A, inp),
+             "out2": lambda: outputs_in_two_threads(t_out, r.x, A, inp)}
+    times = {k: [] for k in parts}
+    for fn in parts.values():
+        fn()
+    for _ in range(15):
+        for k, fn in parts.items():
+            t0 = time.perf_counter()
+            fn()
+            times[k].append(time.perf_counter() - t0)
+    total, ti, to1, to = (float(np.median(times[k])) for k in ("total", "integ", "out1", "out2"))
     print(f"MN crash simulation (0-0.3 s, {r.stats['nfev']} derivative evaluations, {t_out.size} output samples)")
     print(f"  total simulate()                {1000 * total:7.1f} ms")
     print(f"  integration ({sc.solver.method}, restart at impact) {1000 * ti:7.1f} ms  ({1e6 * ti / r.stats['nfev']:.2f} us per evaluation incl. solver)")
-    print(f"  outputs at the samples          {1000 * to:7.1f} ms")
+    print(f"  outputs at the samples          {1000 * to:7.1f} ms  (two threads; {1000 * to1:.1f} ms in one)")
     print(f"  Python glue (results, series)   {1000 * (total - ti - to):7.1f} ms")
     i = int(np.argmin(np.abs(r.t - T_STATE)))
     x, t = r.x[i].copy(), float(r.t[i])
