@@ -25,35 +25,26 @@ import math
 
 from footwell.model.assembly import LAW_FOOT
 from footwell.numerics.compile import njit_noalloc
-from footwell.physics.contact_laws import foot_contact_wright1998, linear_spring_damper, smooth_coulomb_friction  # noqa: F401
+from footwell.physics.contact_laws import foot_contact_wright1998, linear_spring_damper, smooth_coulomb_friction
 
 
 @njit_noalloc
 def contact_loads_per_point(m, cs, sn, origin, omega, ovel, vd, vv, seg_f, seg_mo, out, want_out, o_reg):
     """Add every contact point's load to seg_f and seg_mo. With ``want_out``, add each load to
     its region's (Fx, Fy, Fn) at out[o_reg + 3 r ...]. Returns the deepest foot and seat
-    penetrations (m)."""
+    penetrations (m). Plain on purpose: the reference the grouped version is tested against."""
     surf = m.surfaces
     frame = m.surf_frame
     fl = m.foot_law
-    fa, fb, fc, fd, fe, fv = fl[0], fl[1], fl[2], fl[3], fl[4], fl[5]
     cp_seg = m.cp_seg
     cp_xy = m.cp_xy
-    cp_lo = m.cp_surf_lo
-    cp_hi = m.cp_surf_hi
-    cp_law = m.cp_law
-    cp_k = m.cp_k
-    cp_c = m.cp_c
-    cp_region = m.cp_region
-    mu = m.mu
-    v_fric = m.v_friction
     max_pen_foot = 0.0
     max_pen_seat = 0.0
     for i in range(cp_seg.shape[0]):
         s = cp_seg[i]
         px = origin[s, 0] + cs[s] * cp_xy[i, 0] - sn[s] * cp_xy[i, 1]
         py = origin[s, 1] + sn[s] * cp_xy[i, 0] + cs[s] * cp_xy[i, 1]
-        for j in range(cp_lo[i], cp_hi[i]):
+        for j in range(m.cp_surf_lo[i], m.cp_surf_hi[i]):
             ux = frame[j, 0]
             uy = frame[j, 1]
             rx = px - (surf[j, 0] + vd)
@@ -70,24 +61,24 @@ def contact_loads_per_point(m, cs, sn, origin, omega, ovel, vd, vv, seg_f, seg_m
             rvx = ovel[s, 0] - omega[s] * (py - origin[s, 1]) - vv
             rvy = ovel[s, 1] + omega[s] * (px - origin[s, 0])
             pen_rate = -(rvx * nx + rvy * ny)
-            if cp_law[i] == LAW_FOOT:
-                fn = foot_contact_wright1998(pen, pen_rate, fa, fb, fc, fd, fe, fv)
+            if m.cp_law[i] == LAW_FOOT:
+                fn = foot_contact_wright1998(pen, pen_rate, fl[0], fl[1], fl[2], fl[3], fl[4], fl[5])
                 if pen > max_pen_foot:
                     max_pen_foot = pen
             else:
-                fn = linear_spring_damper(pen, pen_rate, cp_k[i], cp_c[i])
+                fn = linear_spring_damper(pen, pen_rate, m.cp_k[i], m.cp_c[i])
                 if pen > max_pen_seat:
                     max_pen_seat = pen
             if fn <= 0.0:
                 continue
-            ft = smooth_coulomb_friction(fn, rvx * ux + rvy * uy, mu, v_fric)
+            ft = smooth_coulomb_friction(fn, rvx * ux + rvy * uy, m.mu, m.v_friction)
             fx = fn * nx + ft * ux
             fy = fn * ny + ft * uy
             seg_f[s, 0] += fx
             seg_f[s, 1] += fy
             seg_mo[s] += px * fy - py * fx
             if want_out:
-                r = cp_region[i]
+                r = m.cp_region[i]
                 out[o_reg + 3 * r] += fx
                 out[o_reg + 3 * r + 1] += fy
                 out[o_reg + 3 * r + 2] += fn

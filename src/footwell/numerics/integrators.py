@@ -120,6 +120,25 @@ def _check_state(x, bounds):
 
 
 @njit
+def _initial_step(h0, y, f, rtol, atol, h_max):
+    """h0 if given (> 0), else Hairer's starting-step heuristic (simplified): 1 % of the ratio of
+    the state's to its derivative's scaled norms; never above h_max."""
+    if h0 > 0.0:
+        return min(h0, h_max)
+    n = y.shape[0]
+    d0 = 0.0
+    d1 = 0.0
+    for i in range(n):
+        sc = atol[i] + rtol * abs(y[i])
+        d0 += (y[i] / sc) ** 2
+        d1 += (f[i] / sc) ** 2
+    d0 = math.sqrt(d0 / n)
+    d1 = math.sqrt(d1 / n)
+    h = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
+    return min(h, h_max)
+
+
+@njit
 def _error_norm(err, y0, y1, rtol, atol):
     s = 0.0
     n = y0.shape[0]
@@ -168,19 +187,7 @@ def dopri5(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bound
     if evaluate(t, y, m, inp, ws, k1, dummy, False) != STATUS_OK:
         return RHS_FAILED, iout, t, -1, 1, 0, 0
     nfev += 1
-    # initial step (Hairer's heuristic, simplified)
-    h = h0
-    if h <= 0.0:
-        d0 = 0.0
-        d1 = 0.0
-        for i in range(n):
-            sc = atol[i] + rtol * abs(y[i])
-            d0 += (y[i] / sc) ** 2
-            d1 += (k1[i] / sc) ** 2
-        d0 = math.sqrt(d0 / n)
-        d1 = math.sqrt(d1 / n)
-        h = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
-        h = min(h, h_max)
+    h = _initial_step(h0, y, k1, rtol, atol, h_max)
     facold = 1e-4
     steps = 0
     while t < t_end:
@@ -306,18 +313,7 @@ def bs32(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bounds,
     if evaluate(t, y, m, inp, ws, k1, dummy, False) != STATUS_OK:
         return RHS_FAILED, iout, t, -1, 1, 0, 0
     nfev += 1
-    h = h0
-    if h <= 0.0:
-        d0 = 0.0
-        d1 = 0.0
-        for i in range(n):
-            sc = atol[i] + rtol * abs(y[i])
-            d0 += (y[i] / sc) ** 2
-            d1 += (k1[i] / sc) ** 2
-        d0 = math.sqrt(d0 / n)
-        d1 = math.sqrt(d1 / n)
-        h = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
-    h = min(h, h_max)
+    h = _initial_step(h0, y, k1, rtol, atol, h_max)
     rejected_last = False
     n_stiff = 0
     n_nonstiff = 0
