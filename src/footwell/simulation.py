@@ -255,8 +255,7 @@ def simulate(model, scenario: Scenario) -> SimulationResult:
             message = f"contact penetration beyond its physical bound at t = {t_last:.6f} s ({col} = {out[i, k]:.4g} > {limit:g} m)"
             t_s, x_s, out = t_s[: i + 1], x_s[: i + 1], out[: i + 1]
             break
-    out = np.asfortranarray(out)  # each output's series is then a contiguous column view
-    outputs = {name: out[:, i] for i, name in enumerate(OUTPUT_NAMES)}
+    outputs = {name: out[:, i] for i, name in enumerate(OUTPUT_NAMES)}  # column views, no copies
     _add_derived_series(model, scenario, t_s, x_s, outputs)
     return SimulationResult(
         scenario=scenario.name,
@@ -275,28 +274,25 @@ def simulate(model, scenario: Scenario) -> SimulationResult:
 
 
 def outputs_in_two_threads(t_s, x_s, A, inp, min_samples: int = 1000):
-    """The outputs at every sample (one state-derivative evaluation each). Long series are
-    split in two halves computed at the same time (the compiled function releases the GIL and
-    every sample is independent, so the result is identical to one pass)."""
+    """The outputs (n, NOUT) at every sample (one state-derivative evaluation each). Long series
+    are split in two halves computed at the same time into the two halves of one array (the
+    compiled function releases the GIL and every sample is independent, so the result is
+    identical to one pass)."""
     import threading
 
-    from footwell.numerics.rhs import outputs_along
+    from footwell.numerics.rhs import NOUT, outputs_into
 
     n = t_s.shape[0]
+    res = np.empty((n, NOUT))
     if n < min_samples:
-        return outputs_along(t_s, x_s, A, inp)
+        outputs_into(t_s, x_s, A, inp, res)
+        return res
     k = n // 2
-    parts = {}
-
-    def second_half():
-        parts["b"] = outputs_along(t_s[k:], x_s[k:], A, inp)
-
-    worker = threading.Thread(target=second_half, daemon=True)
+    worker = threading.Thread(target=outputs_into, args=(t_s[k:], x_s[k:], A, inp, res[k:]), daemon=True)
     worker.start()
-    a = outputs_along(t_s[:k], x_s[:k], A, inp)
+    outputs_into(t_s[:k], x_s[:k], A, inp, res[:k])
     worker.join()
-    b = parts["b"] if "b" in parts else outputs_along(t_s[k:], x_s[k:], A, inp)
-    return np.concatenate([a, b])
+    return res
 
 
 def _impact_time(scenario: Scenario) -> float | None:

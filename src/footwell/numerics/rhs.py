@@ -297,12 +297,17 @@ def derivative(t, x, m, inp):
 
 
 @njit
-def outputs_along(ts, xs, m, inp):
-    """Outputs (n, NOUT) at the states xs (n, 24) and times ts (n,)."""
-    n = ts.shape[0]
-    res = np.empty((n, NOUT))
+def outputs_into(ts, xs, m, inp, res):
+    """Write the outputs at the states xs (n, 24) and times ts (n,) into the rows of res (n, NOUT)."""
     dx = np.empty(xs.shape[1])
     ws = new_workspace()
-    for i in range(n):
+    for i in range(ts.shape[0]):
         evaluate(ts[i], xs[i], m, inp, ws, dx, res[i], True)
+
+
+@njit
+def outputs_along(ts, xs, m, inp):
+    """Outputs (n, NOUT) at the states xs (n, 24) and times ts (n,)."""
+    res = np.empty((ts.shape[0], NOUT))
+    outputs_into(ts, xs, m, inp, res)
     return res
