@@ -102,3 +102,17 @@ def test_cli_reports_and_exits_2_without_traceback(tmp_path):
     assert r.returncode == 2 and "muscles.vasti.fmax_N: -1.0 is out of range" in r.stderr.replace("vasti.fmax_N", "muscles.vasti.fmax_N") or "out of range" in r.stderr
     r = subprocess.run([sys.executable, "-m", "footwell.cli.main", "reproduce", "--seed", "abc"], capture_output=True, text=True)
     assert r.returncode == 2 and "invalid int value" in r.stderr
+
+
+def test_solver_method_applies_to_both_phases_unless_pre_impact_method_is_given(tmp_path, model):
+    from footwell.experiments.run_scenario import build
+
+    base = '[scenario]\nname = "s"\n[muscles]\nmode = "none"\n[pulse]\nsource = "default"\n'
+    sc, _ = build(model, load_scenario(write(tmp_path, base + '[solver]\nmethod = "dopri5"\n')))
+    assert (sc.solver.method, sc.solver.pre_impact_method) == ("dopri5", "dopri5")
+    sc, _ = build(model, load_scenario(write(tmp_path, base + '[solver]\nmethod = "bs32"\npre_impact_method = "ros34pw2"\n', "t.toml")))
+    assert (sc.solver.method, sc.solver.pre_impact_method) == ("bs32", "ros34pw2")
+    sc, _ = build(model, load_scenario(write(tmp_path, base, "u.toml")))
+    assert (sc.solver.method, sc.solver.pre_impact_method, sc.solver.rtol) == ("auto", "auto", 3e-6)
+    with pytest.raises(FootwellInputError, match="pre_impact_method"):
+        load_scenario(write(tmp_path, base + '[solver]\npre_impact_method = "euler"\n', "v.toml"))

@@ -79,7 +79,9 @@ def build(model, sf):
     pulse = scenario_pulse(model, sf)
     t_imp = model.params["pulse"]["timing"]["impact_time_s"] if sf.impact_time_s is None else sf.impact_time_s
     sv = sf.solver
-    solver = SolverOptions(method=sv.get("method", CRASH_SOLVER.method), rtol=sv.get("rtol", CRASH_SOLVER.rtol), atol=sv.get("atol", CRASH_SOLVER.atol),
+    method = sv.get("method", CRASH_SOLVER.method)
+    solver = SolverOptions(method=method, pre_impact_method=sv.get("pre_impact_method") or method,
+                           rtol=sv.get("rtol", CRASH_SOLVER.rtol), atol=sv.get("atol", CRASH_SOLVER.atol),
                            max_step_s=sv.get("max_step_s", CRASH_SOLVER.max_step_s), output_interval_s=sv.get("output_interval_s", CRASH_SOLVER.output_interval_s))
     if sf.end_time_s <= t_imp:
         raise FootwellInputError([Problem(str(sf.path), f"end_time_s = {sf.end_time_s} must be after the impact at {t_imp} s", key="timing.end_time_s")])

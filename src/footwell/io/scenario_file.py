@@ -9,7 +9,7 @@
     [pulse]           source = "default" | "analytic" | "file"; the shape or the file, its
                       format, channel, units, sign, CFC filter class and bias window
     [timing]          impact_time_s, end_time_s
-    [solver]          method, rtol, atol, max_step_s, output_interval_s
+    [solver]          method, pre_impact_method, rtol, atol, max_step_s, output_interval_s
     [parameters]      model parameters overridden by name, e.g. "muscles.vasti.fmax_N" = 8000
     [outputs]         figures, animation (GIF), opensim (.mot/.sto)
 
@@ -67,6 +67,8 @@ SCENARIO_SPEC = Spec(
         "solver": Block(
             {
                 "method": Text(("auto", "bs32", "dopri5", "ros34pw2"), default="auto"),
+                # before the impact; absent ("" inside footwell): the same as method
+                "pre_impact_method": Text(("auto", "bs32", "dopri5", "ros34pw2"), default=""),
                 "rtol": Num("1", 1e-13, 1e-2, default=3e-6),
                 "atol": Num("1", 1e-15, 1e-2, default=3e-8),
                 "max_step_s": Num("s", 1e-7, 1.0, default=1e-3),
