@@ -4,8 +4,9 @@ Runs the static-braking simulation and the NM, MN and MX crashes with each compi
 (auto = BS3/ROS34PW2 switched by stiffness, the default; bs32; dopri5; ros34pw2) at the default
 tolerances, and prints wall time (median of 3), evaluations, steps and, for the crashes, the
 largest change of a peak against a reference run at 100x tighter tolerances. Then counts
-DOPRI5's steps on the MN crash at three tolerances (stability- or accuracy-limited?) and prints
-the largest eigenvalues of the state derivative's Jacobian during the MN crash.
+DOPRI5's steps on the MN crash at three tolerances (stability- or accuracy-limited?), splits
+auto's evaluations between its two methods (and ROS34PW2's finite-difference Jacobians), and
+prints the largest eigenvalues of the state derivative's Jacobian during the MN crash.
 """
 
 from __future__ import annotations
@@ -24,11 +25,39 @@ from footwell.experiments.crash import CRASH_SOLVER, PEAK_SERIES, crash_scenario
 from footwell.experiments.reproduce import GRADIENT_START  # noqa: E402
 from footwell.model.model import load_model  # noqa: E402
 from footwell.numerics.rhs import derivative  # noqa: E402
-from footwell.simulation import METHODS, Scenario, design_state, make_inputs, simulate  # noqa: E402
+from footwell.numerics import integrators as integ  # noqa: E402
+from footwell.simulation import METHODS, STATE_BOUNDS, Scenario, design_state, make_inputs, simulate  # noqa: E402
 
 
 def crash_peaks(r):
     return np.array([r.peak(k, 0.064, 0.164)[0] for k in PEAK_SERIES])
+
+
+def auto_split(model, sc, t0, t1, y0, solver):
+    """Run auto's two methods phase by phase as auto_switching does and total their evaluations.
+    ROS34PW2 spends 4 evaluations per accepted and 3 per rejected step; the rest are its
+    finite-difference Jacobians."""
+    inp = make_inputs(model, sc, sc.initial_state)
+    t_out = np.array([t1])
+    x_out = np.zeros((1, 24))
+    atol = np.full(24, solver.atol)
+    y, t, h, explicit = y0.copy(), t0, 0.0, True
+    y_end, h_end = np.empty(24), np.empty(1)
+    tot = {"BS3": np.zeros(3, int), "ROS34PW2": np.zeros(3, int)}
+    iout = 0
+    while True:
+        args = (t, y, t1, t_out[iout:], model.arrays, inp, solver.rtol, atol, h, solver.max_step_s, 10**7, STATE_BOUNDS, x_out[iout:])
+        if explicit:
+            res = integ.bs32(*args, True, y_end, h_end)
+        else:
+            res = integ.ros34pw2(*args, solver.jacobian_reuse, True, y_end, h_end)
+        tot["BS3" if explicit else "ROS34PW2"] += np.array(res[4:7])
+        iout += res[1]
+        if res[0] != integ.SWITCH:
+            break
+        t, y, h, explicit = res[2], y_end.copy(), h_end[0], not explicit
+    f, a, r = tot["ROS34PW2"]
+    return tot, int(f - 4 * a - 3 * r)
 
 
 def main():
@@ -60,6 +89,18 @@ def main():
     for rt in (1e-4, 1e-5, 1e-6):
         r = simulate(model, replace(scen["MN"], solver=replace(CRASH_SOLVER, method="dopri5", pre_impact_method="dopri5", rtol=rt, atol=rt * 1e-2)))
         print(f"  rtol {rt:g}: {r.stats['n_accepted']} accepted steps")
+    print("auto's evaluations by method (crash phase from the impact state; braking from the design posture):")
+    for label, sc, t0, t1, y0, solver in (
+        ("braking", Scenario(activations=opt.activations, initial_state=x0, pulse=None, end_time_s=4.0), 0.0, 4.0, x0, BRAKING_SOLVER),
+        ("MN crash", scen["MN"], 0.064, 0.3, None, CRASH_SOLVER), ("MX crash", scen["MX"], 0.064, 0.3, None, CRASH_SOLVER)):
+        if y0 is None:
+            r = simulate(model, sc)
+            y0 = r.x[int(np.argmin(np.abs(r.t - t0)))]
+        tot, fd = auto_split(model, sc, t0, t1, y0, solver)
+        total = int(tot["BS3"][0] + tot["ROS34PW2"][0])
+        print(f"  {label:9s}: {total} evaluations; BS3 {tot['BS3'][0]} ({tot['BS3'][1]} accepted, {tot['BS3'][2]} rejected steps), "
+              f"ROS34PW2 {tot['ROS34PW2'][0]} ({tot['ROS34PW2'][1]} accepted, {tot['ROS34PW2'][2]} rejected), "
+              f"of them finite-difference Jacobians {fd} ({100 * fd / total:.0f} %)")
     print("largest eigenvalues of the Jacobian during the MN crash:")
     r = simulate(model, scen["MN"])
     inp = make_inputs(model, scen["MN"], scen["MN"].initial_state)
