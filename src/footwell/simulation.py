@@ -34,10 +34,12 @@ class SolverOptions:
     """Integrator settings. ``atol`` applies to every state component (m, rad, m/s, rad/s and
     L_CE/L_CEopt are all of order 1 here). Outputs are sampled every ``output_interval_s``.
 
-    ``method`` integrates the run; when the scenario has a crash pulse, the part before the
+    ``method``: one of :data:`METHODS` (``auto``: BS3 and ROS34PW2 switched by stiffness; see
+    footwell.numerics.integrators). When the scenario has a crash pulse, the part before the
     impact (steady braking in a car moving at constant speed: smooth, and stiff through the
     sticky friction) is integrated by ``pre_impact_method`` and the integration restarts at
-    the impact, where the pulse's kink would otherwise fall inside a step."""
+    the impact, where the pulse's kink would otherwise fall inside a step. The crash and
+    braking experiments use their own settings (CRASH_SOLVER, BRAKING_SOLVER)."""
 
     method: str = "auto"
     pre_impact_method: str = "auto"

@@ -3,22 +3,26 @@
 Why not scipy: scipy.integrate's solvers call back into Python at every stage, and that call
 costs more than the state derivative itself (measured in benchmarks/run.py, where the
 scipy route is the baseline). No maintained package offers an adaptive integrator that numba
-code can call (numbalsoda and numbakit-ode were last released in 2022). So the two textbook
-methods below are compiled together with the model, and tests check them against
+code can call (numbalsoda and numbakit-ode were last released in 2022). So the textbook
+methods below are compiled together with the model, and tests check each of them against
 scipy.integrate.solve_ivp at tight tolerance.
 
-* ``dopri5``: explicit Runge-Kutta 5(4) of Dormand & Prince with the PI step control and the
-  4th-order dense output of Hairer, Norsett & Wanner (Solving ODEs I, sec. II.4-II.6, code
-  DOPRI5).
-* ``bs32``: the explicit Bogacki-Shampine 3(2) pair, FSAL, Hermite dense output. The default
-  for the crash phase, whose steps are limited by stability rather than accuracy (see there).
+* ``auto_switching`` (method ``auto``, the default): BS3 while the problem is not stiff,
+  ROS34PW2 while it is, switched on the stiffness tests of the two (as LSODA switches between
+  Adams and BDF formulas). docs/performance.md gives the measurements behind the choice.
+* ``bs32``: the explicit Bogacki-Shampine 3(2) pair, FSAL, Hermite dense output, with a
+  stiffness test. Per evaluation it has 1.5 times DOPRI5's stability interval on the negative
+  real axis, which is what limits the crash's steps (the sticky-friction mode).
 * ``ros34pw2``: the 4-stage, 3rd-order Rosenbrock-W method ROS34PW2 of Rang & Angermann
   (2005, BIT 45:761), stiffly accurate, with an embedded 2nd-order solution. As a W-method it
   keeps its order with an approximate Jacobian, so the finite-difference Jacobian is reused over
-  many steps. For stiff phases such as the sticky-friction settling of static braking.
+  many steps. Outputs by linear interpolation (Hermite's would overshoot in stiff components).
+* ``dopri5``: explicit Runge-Kutta 5(4) of Dormand & Prince with the PI step control and the
+  4th-order dense output of Hairer, Norsett & Wanner (Solving ODEs I, sec. II.4-II.6, code
+  DOPRI5). For smooth, non-stiff problems; the energy test uses it at 1e-11.
 
-Both write states at the requested output times (dense output), stop with a status on a
-non-finite or out-of-bounds state and report the offending state index and the time.
+All write states at the requested output times, stop with a status on a non-finite or
+out-of-bounds state and report the offending state index and the time.
 """
 
 from __future__ import annotations
