@@ -4,10 +4,12 @@ State x (24): q (9 generalised coordinates, see physics/skeleton_gait2d.py), qd 
 normalised CE length L_CE/L_CEopt of the six right-leg muscles (order of
 ``footwell.model.schema.MUSCLE_NAMES``). ``evaluate`` writes dx/dt and, on request, every force
 of interest (layout :data:`OUTPUT_NAMES`) into caller-owned arrays and returns a status code.
+Its scratch arrays come in a :data:`Workspace` (one per integration or output pass, never shared
+between threads): it allocates nothing, and is compiled without numba's reference counting.
 
 The equations come from the physics modules; this module only assembles them:
-gravity, foot/seat/back contacts with friction (relative to the moving interior), belts,
-passive joint moments, muscles, then M qdd = Q - C.
+gravity, foot/seat/back contacts with friction (relative to the moving interior, summed in
+numerics/contact_loads.py), belts, passive joint moments, muscles, then M qdd = Q - C.
 """
 
 from __future__ import annotations
