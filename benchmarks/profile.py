@@ -16,7 +16,7 @@ from timing import median_time  # noqa: E402
 from footwell.experiments.braking import BrakingTargets, optimise_gradient  # noqa: E402
 from footwell.experiments.crash import crash_scenarios  # noqa: E402
 from footwell.experiments.reproduce import GRADIENT_START  # noqa: E402
-from footwell.model.assembly import contact_groups  # noqa: E402
+from footwell.model.assembly import with_derived_contacts  # noqa: E402
 from footwell.model.model import load_model  # noqa: E402
 from footwell.numerics.rhs import evaluate, new_workspace, outputs_along  # noqa: E402
 from footwell.simulation import _impact_time, _integrate_phases, make_inputs, outputs_in_two_threads, simulate  # noqa: E402
@@ -36,9 +36,8 @@ def loop(n, t, x, A, inp):
 
 def subset(A, mask):
     i = np.flatnonzero(mask)
-    return A._replace(cp_seg=A.cp_seg[i], cp_xy=np.ascontiguousarray(A.cp_xy[i]), cp_law=A.cp_law[i], cp_region=A.cp_region[i],
-                      cp_surf_lo=A.cp_surf_lo[i], cp_surf_hi=A.cp_surf_hi[i], cp_k=A.cp_k[i], cp_c=A.cp_c[i],
-                      cp_groups=contact_groups(A.cp_seg[i], A.cp_law[i], A.cp_surf_lo[i], A.cp_surf_hi[i], A.cp_region[i]))
+    return with_derived_contacts(A, cp_seg=A.cp_seg[i], cp_xy=np.ascontiguousarray(A.cp_xy[i]), cp_law=A.cp_law[i], cp_region=A.cp_region[i],
+                                 cp_surf_lo=A.cp_surf_lo[i], cp_surf_hi=A.cp_surf_hi[i], cp_k=A.cp_k[i], cp_c=A.cp_c[i])
 
 
 T_STATE = float(sys.argv[1]) if len(sys.argv) > 1 else 0.114

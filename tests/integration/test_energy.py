@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from footwell.model.assembly import LAW_FOOT, surface_frames
+from footwell.model.assembly import LAW_FOOT, with_derived_contacts
 from footwell.numerics.integrators import SUCCESS, dopri5
 from footwell.physics.skeleton_gait2d import frames, mechanical_energy, point_world
 from footwell.simulation import design_state, make_inputs, Scenario
@@ -35,7 +35,7 @@ def conservative_arrays(A):
         u = (b - a) / np.linalg.norm(b - a)
         surf[j, :2] = a - 50.0 * u
         surf[j, 2:] = b + 50.0 * u
-    return A._replace(mu=0.0, cp_c=np.zeros_like(A.cp_c), foot_law=fl, pe_terms=terms, surfaces=surf, surf_frame=surface_frames(surf))
+    return with_derived_contacts(A, mu=0.0, cp_c=np.zeros_like(A.cp_c), foot_law=fl, pe_terms=terms, surfaces=surf)
 
 
 def joint_potential(A, q):

@@ -20,7 +20,8 @@ from footwell.simulation import NQ, Scenario, SimulationResult, SolverOptions, l
 
 #: the default crash integrator: BS3 and ROS34PW2 switched by stiffness (numerics/integrators.py),
 #: restarted at the impact; tests/integration/test_reproduction.py shows that no peak moves by
-#: more than 1 % (measured: 3e-4) when both tolerances and the braking solver's are tightened 100x
+#: more than 1 % when both tolerances and the braking solver's are tightened 100x (the worst
+#: change it prints is in docs/reproduction.md, section 7)
 CRASH_SOLVER = SolverOptions(method="auto", rtol=3e-6, atol=3e-8, max_step_s=1e-3, output_interval_s=1e-4)
 
 PEAK_SERIES = ("F_RF_N", "F_AT_N", "F_AJ_N", "F_AJC_N")

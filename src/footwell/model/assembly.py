@@ -139,6 +139,14 @@ def surface_frames(surfaces: np.ndarray) -> np.ndarray:
     return np.column_stack([d / length[:, None], length])
 
 
+def with_derived_contacts(A: ModelArrays, **changes) -> ModelArrays:
+    """``A`` with ``changes`` (contact points or surfaces) and its derived fields, the contact
+    groups and the surface frames, computed again to match them."""
+    A = A._replace(**changes)
+    return A._replace(cp_groups=contact_groups(A.cp_seg, A.cp_law, A.cp_surf_lo, A.cp_surf_hi, A.cp_region),
+                      surf_frame=surface_frames(A.surfaces))
+
+
 def assemble(model) -> ModelArrays:
     """Build the :data:`ModelArrays` of a validated model."""
     p = model.params

@@ -13,7 +13,7 @@ njit = numba.njit(cache=True, nogil=True, fastmath=False, error_model="numpy")
 
 #: Decorator for the small helpers the state derivative calls in its loops: inlined into the
 #: caller by numba itself, so the arrays they take need no reference counting per call
-#: (measured: about a third of an evaluation went to reference counting before).
+#: (measured: frames, mass matrix and Cholesky 0.84 -> 0.44 us).
 njit_inline = numba.njit(cache=True, nogil=True, fastmath=False, error_model="numpy", inline="always")
 
 #: Decorator for the state derivative itself, which allocates nothing (its scratch arrays come

@@ -14,8 +14,9 @@ Two versions compute the same sums:
 * :func:`contact_loads_grouped` visits contiguous groups of points that share segment, law,
   surfaces and output region (:func:`footwell.model.assembly.contact_groups`), with the segment's and the
   surface's constants taken out of the inner loop, and evaluates the linear law's groups
-  without branches (``linear_spring_damper`` and ``smooth_coulomb_friction`` written out as
-  selects). Used by the state derivative; twice as fast.
+  without early exits (``linear_spring_damper`` and ``smooth_coulomb_friction`` written out,
+  unloaded points giving zero). Used by the state derivative; about twice as fast
+  (docs/performance.md).
   tests/unit/test_contact_loads.py checks that both give the same loads.
 """
 

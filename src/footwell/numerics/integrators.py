@@ -411,11 +411,11 @@ def bs32(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bounds,
 
 
 @njit
-def _jacobian_fd(t, y, f0, m, inp, J, ytmp, ftmp, atol):
-    """Forward-difference Jacobian df/dx; returns the number of evaluations (or -1 on failure)."""
+def _jacobian_fd(t, y, f0, m, inp, ws, J, ytmp, ftmp, atol):
+    """Forward-difference Jacobian df/dx (``ws``: the caller's evaluation workspace); returns the
+    number of evaluations (or -1 on failure)."""
     n = y.shape[0]
     dummy = np.empty(1)
-    ws = new_workspace()
     for i in range(n):
         ytmp[i] = y[i]
     for j in range(n):
@@ -626,7 +626,7 @@ def ros34pw2(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bou
             return code, iout, t, -1, nfev, nacc, nrej
         steps += 1
         if jac_age > jac_age_max:
-            ne = _jacobian_fd(t, y, f0, m, inp, J, ytmp, ftmp, atol)
+            ne = _jacobian_fd(t, y, f0, m, inp, ws, J, ytmp, ftmp, atol)
             if ne < 0:
                 return RHS_FAILED, iout, t, -1, nfev, nacc, nrej
             nfev += ne

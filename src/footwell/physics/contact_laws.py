@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 
-from footwell.numerics.compile import njit, njit_inline
+from footwell.numerics.compile import njit_inline
 
 
 @njit_inline

@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-from footwell.numerics.compile import njit, njit_inline
+from footwell.numerics.compile import njit_inline
 
 RAD2DEG = 180.0 / math.pi
 

@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from footwell.numerics.compile import njit, njit_inline
+from footwell.numerics.compile import njit_inline
 
 G0 = 9.80665  # standard gravity, m/s^2 (for expressing pulses in g)
 KMH = 1.0 / 3.6  # m/s per km/h
