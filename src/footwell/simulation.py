@@ -106,6 +106,20 @@ class Scenario:
     initial_activations: Mapping[str, float] | None = None
     #: spacing of the activation table (s); halving it is the table's convergence check
     activation_grid_s: float = ACTIVATION_GRID_S
+    #: (not in the paper) a measured toepan intrusion from a test file
+    #: (:class:`~footwell.physics.intrusion.MeasuredIntrusion`), which replaces the intrusion
+    #: file's analytic profiles; None: those profiles, when the intrusion file enables them
+    intrusion: object = None
+
+    def intrusion_table(self, params):
+        """The (times, values, rates) table of the toepan and floorpan motion relative to the car
+        (physics/intrusion.py), timed from the impact; empty (0 rows) without a crash pulse, or
+        when neither ``intrusion`` nor the intrusion file moves a surface."""
+        from footwell.physics.intrusion import NCOL, intrusion_enabled, intrusion_table
+
+        if self.pulse is None or (self.intrusion is None and not intrusion_enabled(params)):
+            return np.zeros(0), np.zeros((0, NCOL)), np.zeros((0, NCOL))
+        return intrusion_table(params, float(self.impact_time_s), self.intrusion)
 
     def activation_table(self):
         """The (times, a_after, da_after, a_before, da_before) table of the state derivative;
@@ -180,6 +194,7 @@ def make_inputs(model, scenario: Scenario, x0: np.ndarray):
         vel = pulse.velocity_m_per_s()
         disp = pulse.displacement_m()
     tab = tuple(np.ascontiguousarray(v, float) for v in scenario.activation_table())
+    intr = tuple(np.ascontiguousarray(v, float) for v in scenario.intrusion_table(model.params))
     return Inputs(
         scenario.activation_vector(),
         scenario.activations is not None,
@@ -191,6 +206,7 @@ def make_inputs(model, scenario: Scenario, x0: np.ndarray):
         np.ascontiguousarray(vel, float),
         np.ascontiguousarray(disp, float),
         *tab,
+        *intr,
     )
 
 

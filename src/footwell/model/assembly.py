@@ -50,6 +50,9 @@ ModelArrays = namedtuple(
         # femur load cell (knee file): the cut's local y on the thigh, the mass distal of it on the
         # thigh and that part's centre of mass (local y), muscles crossing the cut (6, 1 or 0)
         "fem_cut_y", "fem_distal_mass", "fem_distal_com_y", "fem_spanning",
+        # toepan and floorpan intrusion (intrusion file): the pivots (2, 2) of their rotation, in
+        # the vehicle frame at rest (physics/intrusion.py); used only with an intrusion table
+        "intr_pivot",
     ],
 )
 
@@ -274,6 +277,8 @@ def assemble(model) -> ModelArrays:
     cut = knee["femur_load_cell"]["fraction_of_thigh_from_hip"]
     f_mass, f_com = femur_distal_part(p["body"]["segments"]["thigh"]["com_fraction_from_proximal"], cut)
 
+    from footwell.physics.intrusion import pivots
+
     fc = c["foot_contact"]
     pe_terms, pe_const = pack_terms(p["passive"])
     belts = c["belts"]
@@ -322,6 +327,7 @@ def assemble(model) -> ModelArrays:
         fem_distal_mass=float(f_mass * seg["thigh"]["mass_kg"]),
         fem_distal_com_y=float(-f_com * lt),
         fem_spanning=np.array([1.0 if name in FEMUR_SPANNING_MUSCLES else 0.0 for name in MUSCLE_NAMES]),
+        intr_pivot=pivots(p, surfaces),
     )
 
 

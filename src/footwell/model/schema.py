@@ -261,7 +261,29 @@ KNEE = Spec(
     },
 )
 
-SPECS = {s.kind: s for s in (BODY, MUSCLES, PASSIVE, CONTACT, VEHICLE, PULSE, KNEE)}
+#: toepan and floorpan intrusion (a prescribed rigid motion relative to the car): an option beyond
+#: the paper (issue 13), off unless ``intrusion.toepan.enabled`` or ``intrusion.floorpan.enabled``
+#: is true; see physics/intrusion.py. Rearward, upward and counter-clockwise (toe-up) positive.
+INTRUSION_SHAPES = ("smoothstep_c1", "smoothstep_c2")
+_intrusion_surface = {
+    "enabled": Flag(),
+    "rearward_m": Num("m", -0.3, 0.6),
+    "upward_m": Num("m", -0.3, 0.3),
+    "rotation_deg": Num("deg", -45.0, 45.0),
+    "pivot_along_m": Num("m", -1.0, 2.0),
+    "onset_after_impact_s": Num("s", 0.0, 1.0),
+    "duration_s": Num("s", 0.0, 1.0, lo_open=True),
+    "shape": Text(INTRUSION_SHAPES),
+}
+INTRUSION = Spec(
+    "intrusion",
+    {
+        "toepan": Block(dict(_intrusion_surface)),
+        "floorpan": Block({**_intrusion_surface, "with_toepan": Flag()}),
+    },
+)
+
+SPECS = {s.kind: s for s in (BODY, MUSCLES, PASSIVE, CONTACT, VEHICLE, PULSE, KNEE, INTRUSION)}
 
 DEFAULT_FILES = {
     "body": "body_winter1990.toml",
@@ -271,4 +293,5 @@ DEFAULT_FILES = {
     "vehicle": "vehicle_taurus1992.toml",
     "pulse": "pulse_nhtsa2075.toml",
     "knee": "knee_bolster_rupp2008.toml",
+    "intrusion": "intrusion_iihs1995.toml",
 }

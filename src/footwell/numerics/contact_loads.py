@@ -1,8 +1,16 @@
 """Compiled sums of the contact forces of all body points on the car's interior surfaces.
 
 Every contact point is a point fixed to one body segment; every interior surface is a line
-segment moving with the car (displacement ``vd``, velocity ``vv`` along x). A point that is
-behind a surface's line, within its length, is loaded by the surface's law (Hardin et al. 2004
+segment moving with the car and, for the toepan and floorpan with the intrusion option, relative
+to it: its pose ``pose[j]`` (physics.intrusion.surface_poses: start point S, unit tangent u,
+frame origin O, its velocity V_O and angular velocity W; n = z x u points into the cabin). A
+point P is behind the surface when (P - S) . n < 0, within its length when 0 <= (P - S) . u <= L;
+its velocity relative to the surface is P_dot - V_O - W z x (P - O) (for a segment point
+P = O_s + l: the segment origin's velocity relative to the surface field there,
+v_Os - V_O - W z x (O_s - O), plus (omega_s - W) z x l). Without intrusion S is the resting start
+moved by the car's displacement, V_O = (car velocity, 0) and W = 0, which gives the same
+floating-point results as the earlier form with the car's displacement and velocity alone.
+A point that is behind a surface's line, within its length, is loaded by the surface's law (Hardin et al. 2004
 eq. (1) for the feet, linear spring-damper for seat and back, the Hunt-Crossley knee bolster
 law for the knees when that option is on) and by smooth Coulomb friction
 (laws in :mod:`footwell.physics.contact_laws`). The loads are added to each segment's total
@@ -31,11 +39,10 @@ from footwell.physics.contact_laws import foot_contact_wright1998, knee_bolster_
 
 
 @njit_noalloc
-def contact_loads_per_point(m, cs, sn, origin, omega, ovel, vd, vv, seg_f, seg_mo, out, want_out, o_reg):
+def contact_loads_per_point(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, out, want_out, o_reg):
     """Add every contact point's load to seg_f and seg_mo. With ``want_out``, add each load to
     its region's (Fx, Fy, Fn) at out[o_reg + 3 r ...]. Returns the deepest foot and seat
     penetrations (m). Plain on purpose: the reference the grouped version is tested against."""
-    surf = m.surfaces
     frame = m.surf_frame
     fl = m.foot_law
     cp_seg = m.cp_seg
@@ -47,10 +54,10 @@ def contact_loads_per_point(m, cs, sn, origin, omega, ovel, vd, vv, seg_f, seg_m
         px = origin[s, 0] + cs[s] * cp_xy[i, 0] - sn[s] * cp_xy[i, 1]
         py = origin[s, 1] + sn[s] * cp_xy[i, 0] + cs[s] * cp_xy[i, 1]
         for j in range(m.cp_surf_lo[i], m.cp_surf_hi[i]):
-            ux = frame[j, 0]
-            uy = frame[j, 1]
-            rx = px - (surf[j, 0] + vd)
-            ry = py - surf[j, 1]
+            ux = pose[j, 2]
+            uy = pose[j, 3]
+            rx = px - pose[j, 0]
+            ry = py - pose[j, 1]
             along = rx * ux + ry * uy
             if along < 0.0 or along > frame[j, 2]:
                 continue
@@ -60,8 +67,9 @@ def contact_loads_per_point(m, cs, sn, origin, omega, ovel, vd, vv, seg_f, seg_m
             if dist >= 0.0:
                 continue
             pen = -dist
-            rvx = ovel[s, 0] - omega[s] * (py - origin[s, 1]) - vv
-            rvy = ovel[s, 1] + omega[s] * (px - origin[s, 0])
+            w = pose[j, 8]
+            rvx = ovel[s, 0] - omega[s] * (py - origin[s, 1]) - (pose[j, 6] - w * (py - pose[j, 5]))
+            rvy = ovel[s, 1] + omega[s] * (px - origin[s, 0]) - (pose[j, 7] + w * (px - pose[j, 4]))
             pen_rate = -(rvx * nx + rvy * ny)
             if m.cp_law[i] == LAW_FOOT:
                 fn = foot_contact_wright1998(pen, pen_rate, fl[0], fl[1], fl[2], fl[3], fl[4], fl[5])
@@ -92,10 +100,9 @@ def contact_loads_per_point(m, cs, sn, origin, omega, ovel, vd, vv, seg_f, seg_m
 
 
 @njit_noalloc
-def contact_loads_grouped(m, cs, sn, origin, omega, ovel, vd, vv, seg_f, seg_mo, out, want_out, o_reg):
+def contact_loads_grouped(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, out, want_out, o_reg):
     """Same loads, outputs and returns as :func:`contact_loads_per_point`, summed group by group
     (another order of the same sums)."""
-    surf = m.surfaces
     frame = m.surf_frame
     groups = m.cp_groups
     fl = m.foot_law
@@ -118,22 +125,25 @@ def contact_loads_grouped(m, cs, sn, origin, omega, ovel, vd, vv, seg_f, seg_mo,
         sg = sn[s]
         ox = origin[s, 0]
         oy = origin[s, 1]
-        w = omega[s]
-        ovx = ovel[s, 0] - vv  # origin velocity relative to the interior
-        ovy = ovel[s, 1]
         sfx = 0.0
         sfy = 0.0
         sfn = 0.0
         smo = 0.0
         deepest = 0.0
         for j in range(groups[g, 2], groups[g, 3]):
-            ux = frame[j, 0]
-            uy = frame[j, 1]
+            ux = pose[j, 2]
+            uy = pose[j, 3]
             length = frame[j, 2]
-            sx = surf[j, 0] + vd
-            sy = surf[j, 1]
+            sx = pose[j, 0]
+            sy = pose[j, 1]
             nx = -uy
             ny = ux
+            # the segment origin's velocity relative to the surface's velocity field there, and
+            # the segment's angular velocity relative to the surface's
+            ws = pose[j, 8]
+            ovx = ovel[s, 0] - (pose[j, 6] - ws * (oy - pose[j, 5]))
+            ovy = ovel[s, 1] - (pose[j, 7] + ws * (ox - pose[j, 4]))
+            w = omega[s] - ws
             if cp_law[i0] == LAW_FOOT:
                 for i in range(i0, i1):
                     lx = c * cp_xy[i, 0] - sg * cp_xy[i, 1]  # point relative to the origin
@@ -218,13 +228,12 @@ def contact_loads_grouped(m, cs, sn, origin, omega, ovel, vd, vv, seg_f, seg_mo,
 
 
 @njit_noalloc
-def contact_force_distal_of(m, s, y_cut, cs, sn, origin, omega, ovel, vd, vv):
+def contact_force_distal_of(m, s, y_cut, cs, sn, origin, omega, ovel, pose):
     """The summed contact force (fx, fy) (N) on the points of segment ``s`` whose local y is below
     ``y_cut`` (distal of a cut across the segment at local y = y_cut; the thigh's y runs from 0
     at the hip to minus its length at the knee). The same laws and friction as
     :func:`contact_loads_per_point`, point by point. Used for the femur load cell's output only
     (the state derivative does not call it)."""
-    surf = m.surfaces
     frame = m.surf_frame
     fl = m.foot_law
     cp_seg = m.cp_seg
@@ -237,10 +246,10 @@ def contact_force_distal_of(m, s, y_cut, cs, sn, origin, omega, ovel, vd, vv):
         px = origin[s, 0] + cs[s] * cp_xy[i, 0] - sn[s] * cp_xy[i, 1]
         py = origin[s, 1] + sn[s] * cp_xy[i, 0] + cs[s] * cp_xy[i, 1]
         for j in range(m.cp_surf_lo[i], m.cp_surf_hi[i]):
-            ux = frame[j, 0]
-            uy = frame[j, 1]
-            rx = px - (surf[j, 0] + vd)
-            ry = py - surf[j, 1]
+            ux = pose[j, 2]
+            uy = pose[j, 3]
+            rx = px - pose[j, 0]
+            ry = py - pose[j, 1]
             along = rx * ux + ry * uy
             if along < 0.0 or along > frame[j, 2]:
                 continue
@@ -249,8 +258,9 @@ def contact_force_distal_of(m, s, y_cut, cs, sn, origin, omega, ovel, vd, vv):
             dist = rx * nx + ry * ny
             if dist >= 0.0:
                 continue
-            rvx = ovel[s, 0] - omega[s] * (py - origin[s, 1]) - vv
-            rvy = ovel[s, 1] + omega[s] * (px - origin[s, 0])
+            w = pose[j, 8]
+            rvx = ovel[s, 0] - omega[s] * (py - origin[s, 1]) - (pose[j, 6] - w * (py - pose[j, 5]))
+            rvy = ovel[s, 1] + omega[s] * (px - origin[s, 0]) - (pose[j, 7] + w * (px - pose[j, 4]))
             pen_rate = -(rvx * nx + rvy * ny)
             if m.cp_law[i] == LAW_FOOT:
                 fn = foot_contact_wright1998(-dist, pen_rate, fl[0], fl[1], fl[2], fl[3], fl[4], fl[5])

@@ -240,7 +240,7 @@ def jacobian(t, x, m, inp, ws, jws, dx, J):
 
     # ---- contact points: forces and their K = dF/dP, D = dF/dPdot, summed per segment ----
     vd, vv, _ = vehicle_motion(t, inp.pulse_t0, inp.pulse_dt, inp.pulse_a, inp.pulse_v, inp.pulse_d)
-    surf = m.surfaces
+    pose = ws.pose  # the surfaces' poses at t, left by evaluate
     frame = m.surf_frame
     groups = m.cp_groups
     fl = m.foot_law
@@ -262,20 +262,23 @@ def jacobian(t, x, m, inp, ws, jws, dx, J):
         sg = sn[s]
         ox = origin[s, 0]
         oy = origin[s, 1]
-        om = omega[s]
-        ovx = ovel[s, 0] - vv
-        ovy = ovel[s, 1]
         foot = cp_law[i0] == LAW_FOOT
         knee = cp_law[i0] == LAW_KNEE
         a = acc[s]
         for j in range(groups[g, 2], groups[g, 3]):
-            ux = frame[j, 0]
-            uy = frame[j, 1]
+            ux = pose[j, 2]
+            uy = pose[j, 3]
             length = frame[j, 2]
-            sx = surf[j, 0] + vd
-            sy = surf[j, 1]
+            sx = pose[j, 0]
+            sy = pose[j, 1]
             nx = -uy
             ny = ux
+            # velocities relative to the surface (as in contact_loads_grouped); om is the segment's
+            # angular velocity relative to the surface's, W
+            wsurf = pose[j, 8]
+            ovx = ovel[s, 0] - (pose[j, 6] - wsurf * (oy - pose[j, 5]))
+            ovy = ovel[s, 1] - (pose[j, 7] + wsurf * (ox - pose[j, 4]))
+            om = omega[s] - wsurf
             # scalar sums over the points of this group on this surface; n and u are common,
             # so K, D and the rest are rebuilt from them below (w = n + dFt/dFn u per point)
             s_fn = 0.0  # F_n
@@ -390,6 +393,23 @@ def jacobian(t, x, m, inp, ws, jws, dx, J):
             a[_LD + 1] += s_lu * uy - s_ld * ny
             a[_AM] += s_am
             a[_BM] += s_bm
+            if wsurf != 0.0:
+                # a rotating surface's velocity field V(P) = V_O + W z x (P - O) makes the relative
+                # velocity depend on P: dF/dP = K - W D Z (Z = [[0, -1], [1, 0]], z x r = Z r), and
+                # l x dF/dP = l x K - W (l x D) Z, with this surface's D and l x D. (A and AM need
+                # nothing more: K' z x l - omega_s D l = K z x l - (omega_s - W) D l, om above.)
+                d00 = s_dv * ux * ux - dxn * nx
+                d01 = s_dv * ux * uy - dxn * ny
+                d10 = s_dv * uy * ux - dyn * nx
+                d11 = s_dv * uy * uy - dyn * ny
+                a[_SK] -= wsurf * d01
+                a[_SK + 1] += wsurf * d00
+                a[_SK + 2] -= wsurf * d11
+                a[_SK + 3] += wsurf * d10
+                ld0 = s_lu * ux - s_ld * nx
+                ld1 = s_lu * uy - s_ld * ny
+                a[_LK] -= wsurf * ld1
+                a[_LK + 1] += wsurf * ld0
 
     # ---- belts (on the HAT): K = -k (I - (L0/L)(I - a^ a^^T)), D = 0 ----
     if inp.belts_on:

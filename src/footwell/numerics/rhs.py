@@ -27,6 +27,7 @@ from footwell.numerics.linalg import cholesky_solve_inplace
 from footwell.numerics.contact_loads import contact_force_distal_of, contact_loads_grouped
 from footwell.physics.activation_dynamics import activation_interval, activation_now
 from footwell.physics.contact_laws import belt_tension
+from footwell.physics.intrusion import NPOSE, intrusion_now, surface_poses
 from footwell.physics.muscle_hill_gerritsen1998 import ce_velocity, force_length, see_force, zero_length_taper
 from footwell.physics.passive_riener_edrich1999 import riener_edrich_moments
 from footwell.physics.skeleton_gait2d import (
@@ -46,7 +47,10 @@ Inputs = namedtuple(
     "Inputs",
     ["act", "muscles_on", "belts_on", "belt_rest", "pulse_t0", "pulse_dt", "pulse_a", "pulse_v", "pulse_d",
      # activation table (physics/activation_dynamics.py); empty (0 rows): the constant ``act``
-     "act_t", "act_a", "act_da", "act_a_before", "act_da_before"],
+     "act_t", "act_a", "act_da", "act_a_before", "act_da_before",
+     # toepan and floorpan intrusion table (physics/intrusion.py): knot times (n,), values and
+     # rates (n, 6) of (d_x, d_y, theta) of the toepan and of the floorpan; empty (0 rows): off
+     "intr_t", "intr_p", "intr_v"],
 )
 
 # ----- output layout -----
@@ -67,6 +71,10 @@ _names += [f"activation_{m}" for m in MUSCLE_NAMES]
 # hinge-type (muscles act as joint torques), and for the right leg with the pull of the muscles
 # that cross the cut added (the bone's share); clearance of each knee from the knee bolster
 _names += ["F_femur_r_N", "F_femur_l_N", "F_femur_muscle_r_N", "knee_gap_r_m", "knee_gap_l_m"]
+# toepan and floorpan intrusion (intrusion option; zero while it is off): the pivot's rearward and
+# upward displacement relative to the car, and the counter-clockwise (toe-up) rotation about it
+_names += ["toepan_intrusion_rearward_m", "toepan_intrusion_upward_m", "toepan_rotation_deg",
+           "floorpan_intrusion_rearward_m", "floorpan_intrusion_upward_m", "floorpan_rotation_deg"]
 OUTPUT_NAMES = tuple(_names)
 NOUT = len(OUTPUT_NAMES)
 OUT = {n: i for i, n in enumerate(OUTPUT_NAMES)}
@@ -84,6 +92,7 @@ _O_VEH = OUT["vehicle_x_m"]
 _O_ACT = OUT["activation_glutei"]
 _O_FEM = OUT["F_femur_r_N"]
 _O_KGAP = OUT["knee_gap_r_m"]
+_O_INTR = OUT["toepan_intrusion_rearward_m"]
 _S_KNEE = SURFACES.index("knee_bolster")
 
 STATUS_OK = 0
@@ -95,7 +104,9 @@ STATUS_NONFINITE = 2
 #: between threads: every integration and every output pass makes its own.
 Workspace = namedtuple(
     "Workspace",
-    ["theta", "omega", "origin", "ovel", "cs", "sn", "M", "C", "com", "com_bias", "seg_f", "seg_mo", "Q", "acc", "crba", "jac"],
+    ["theta", "omega", "origin", "ovel", "cs", "sn", "M", "C", "com", "com_bias", "seg_f", "seg_mo", "Q", "acc", "crba", "jac",
+     # the interior surfaces' poses at the evaluation's time (physics.intrusion.surface_poses)
+     "pose"],
 )
 
 
@@ -105,7 +116,7 @@ def new_workspace():
     return Workspace(
         np.empty(NSEG), np.empty(NSEG), np.empty((NSEG, 2)), np.empty((NSEG, 2)), np.empty(NSEG), np.empty(NSEG),
         np.empty((NQ, NQ)), np.empty(NQ), np.empty((NSEG, 2)), np.empty((NSEG, 2)), np.empty((NSEG, 2)), np.empty(NSEG),
-        np.empty(NQ), np.empty(NQ), np.empty((9, NSEG)), np.empty((2, NQ)),
+        np.empty(NQ), np.empty(NQ), np.empty((9, NSEG)), np.empty((2, NQ)), np.empty((len(SURFACES), NPOSE)),
     )
 
 
@@ -148,13 +159,14 @@ def evaluate(t, x, m, inp, ws, dx, out):
             out[i] = 0.0
 
     # ---- interior motion; surface j is the line from (sx, sy) with unit tangent (ux, uy) and
-    # normal (-uy, ux) pointing to the occupant side, moving with the car by vd ----
+    # normal (-uy, ux) pointing to the occupant side, moving with the car by vd and, with the
+    # intrusion option, the toepan and floorpan relative to it: their poses ----
     vd, vv, va = vehicle_motion(t, inp.pulse_t0, inp.pulse_dt, inp.pulse_a, inp.pulse_v, inp.pulse_d)
-    surf = m.surfaces
-    frame = m.surf_frame
+    pose = ws.pose
+    surface_poses(t, m, inp, vd, vv, pose)
 
     # ---- contact points ----
-    max_pen_foot, max_pen_seat = contact_loads_grouped(m, cs, sn, origin, omega, ovel, vd, vv, seg_f, seg_mo, out, want_out, _O_REG)
+    max_pen_foot, max_pen_seat = contact_loads_grouped(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, out, want_out, _O_REG)
 
     # ---- belts (on the HAT) ----
     if inp.belts_on:
@@ -289,9 +301,9 @@ def evaluate(t, x, m, inp, ws, dx, out):
         lfx = out[_O_REG + 6]
         lfy = out[_O_REG + 7]
         out[_O_RF + 5] = math.sqrt(lfx * lfx + lfy * lfy)
-        # heel clearance from the toepan (surface 0), signed, positive in the cabin
-        nx = -frame[0, 1]
-        ny = frame[0, 0]
+        # heel clearance from the toepan (surface 0, where it is now), signed, positive in the cabin
+        nx = -pose[0, 3]
+        ny = pose[0, 2]
         for leg in range(2):
             s = 3 + 3 * leg
             first = -1
@@ -300,7 +312,7 @@ def evaluate(t, x, m, inp, ws, dx, out):
                     first = i
                     break
             hxw, hyw = point_world_cs(s, m.cp_xy[first, 0], m.cp_xy[first, 1], cs, sn, origin)
-            out[_O_GAP + leg] = (hxw - (surf[0, 0] + vd)) * nx + (hyw - surf[0, 1]) * ny
+            out[_O_GAP + leg] = (hxw - pose[0, 0]) * nx + (hyw - pose[0, 1]) * ny
         out[_O_GAP + 2] = max_pen_foot
         out[_O_GAP + 3] = max_pen_seat
         # right forefoot clearance from the toepan: the smallest signed distance of its points
@@ -309,7 +321,7 @@ def evaluate(t, x, m, inp, ws, dx, out):
         for i in range(m.cp_seg.shape[0]):
             if m.cp_region[i] == 1:
                 pxw, pyw = point_world_cs(m.cp_seg[i], m.cp_xy[i, 0], m.cp_xy[i, 1], cs, sn, origin)
-                d = (pxw - (surf[0, 0] + vd)) * nx + (pyw - surf[0, 1]) * ny
+                d = (pxw - pose[0, 0]) * nx + (pyw - pose[0, 1]) * ny
                 if d < ff:
                     ff = d
         out[_O_GAP + 4] = ff
@@ -318,19 +330,30 @@ def evaluate(t, x, m, inp, ws, dx, out):
         out[_O_VEH + 2] = va
         out[_O_VEH + 3] = com[0, 0]
         out[_O_VEH + 4] = com[0, 1]
-        femur_outputs(m, rhs, cs, sn, origin, omega, ovel, com, com_bias, seg_f, vd, vv, jac, out)
+        femur_outputs(m, rhs, cs, sn, origin, omega, ovel, com, com_bias, seg_f, pose, jac, out)
         # knee clearance: the knee centre's signed distance from the bolster's knee-centre line
         # (= the knee surface's distance from the bolster face), positive in the cabin
-        kx = -frame[_S_KNEE, 1]
-        ky = frame[_S_KNEE, 0]
+        kx = -pose[_S_KNEE, 3]
+        ky = pose[_S_KNEE, 2]
         for leg in range(2):
             s = 2 + 3 * leg
-            out[_O_KGAP + leg] = (origin[s, 0] - (surf[_S_KNEE, 0] + vd)) * kx + (origin[s, 1] - surf[_S_KNEE, 1]) * ky
+            out[_O_KGAP + leg] = (origin[s, 0] - pose[_S_KNEE, 0]) * kx + (origin[s, 1] - pose[_S_KNEE, 1]) * ky
+        # intrusion: the table's coordinates (d_x = -rearward, d_y, theta) of toepan and floorpan
+        n_in = inp.intr_t.shape[0]
+        if n_in > 0:
+            i_in = activation_interval(t, inp.intr_t) if n_in > 1 else 0
+            for k in range(2):
+                dxk, _ = intrusion_now(t, 3 * k, i_in, inp.intr_t, inp.intr_p, inp.intr_v)
+                dyk, _ = intrusion_now(t, 3 * k + 1, i_in, inp.intr_t, inp.intr_p, inp.intr_v)
+                thk, _ = intrusion_now(t, 3 * k + 2, i_in, inp.intr_t, inp.intr_p, inp.intr_v)
+                out[_O_INTR + 3 * k] = -dxk
+                out[_O_INTR + 3 * k + 1] = dyk
+                out[_O_INTR + 3 * k + 2] = math.degrees(thk)
     return STATUS_OK
 
 
 @njit_noalloc
-def femur_outputs(m, qdd, cs, sn, origin, omega, ovel, com, com_bias, seg_f, vd, vv, jac, out):
+def femur_outputs(m, qdd, cs, sn, origin, omega, ovel, com, com_bias, seg_f, pose, jac, out):
     """Femur axial force at the load cell of each leg, like a Hybrid III femur load cell.
 
     Cut the thigh at local y = m.fem_cut_y (mid-thigh). The force F_cut (N) that the proximal
@@ -382,7 +405,7 @@ def femur_outputs(m, qdd, cs, sn, origin, omega, ovel, com, com_bias, seg_f, vd,
         fy += md * ay
         # external forces: shank and foot (seg_f[k] is their subtree sum, gravity included),
         # gravity on D, contacts on the thigh's points distal of the cut
-        cx, cy = contact_force_distal_of(m, t, m.fem_cut_y, cs, sn, origin, omega, ovel, vd, vv)
+        cx, cy = contact_force_distal_of(m, t, m.fem_cut_y, cs, sn, origin, omega, ovel, pose)
         fx -= seg_f[k, 0] + cx
         fy -= seg_f[k, 1] + cy - md * g
         dx = origin[k, 0] - origin[t, 0]
