@@ -10,7 +10,23 @@ from footwell.numerics.jacobian import jacobian, new_jacobian_workspace
 from footwell.numerics.rhs import derivative, new_workspace
 from footwell.physics.muscle_hill_gerritsen1998 import ce_velocity
 from footwell.physics.skeleton_gait2d import frames_cs
+from footwell.physics.intrusion import NPOSE, surface_poses
 from footwell.physics.vehicle_pulse import vehicle_motion
+
+
+def poses(A, inp, t):
+    """The surfaces' poses at t (physics.intrusion.surface_poses): start, tangent, frame origin,
+    its velocity and the angular velocity, per surface."""
+    vd, vv, _ = vehicle_motion(t, inp.pulse_t0, inp.pulse_dt, inp.pulse_a, inp.pulse_v, inp.pulse_d)
+    pose = np.empty((A.surfaces.shape[0], NPOSE))
+    surface_poses(t, A, inp, vd, vv, pose)
+    return pose
+
+
+def relative_velocity(pose_j, px, py, vx, vy):
+    """A point's velocity (vx, vy) at (px, py) relative to the velocity field of surface pose_j."""
+    w = pose_j[8]
+    return vx - (pose_j[6] - w * (py - pose_j[5])), vy - (pose_j[7] + w * (px - pose_j[4]))
 
 
 def analytic(A, inp, t, x):
@@ -46,21 +62,22 @@ def switch_signature(A, inp, t, x):
     the force balance, above the taper, positive length, quadratic fL above zero, v < 0)."""
     _, omega, origin, ovel, cs, sn = frames_cs(x[:9].copy(), x[9:18].copy(), A.joint_offset)
     vd, vv, _ = vehicle_motion(t, inp.pulse_t0, inp.pulse_dt, inp.pulse_a, inp.pulse_v, inp.pulse_d)
+    pose = poses(A, inp, t)
     s = A.cp_seg
     lx = cs[s] * A.cp_xy[:, 0] - sn[s] * A.cp_xy[:, 1]
     ly = sn[s] * A.cp_xy[:, 0] + cs[s] * A.cp_xy[:, 1]
     px = origin[s, 0] + lx
     py = origin[s, 1] + ly
-    rvx = ovel[s, 0] - omega[s] * ly - vv
-    rvy = ovel[s, 1] + omega[s] * lx
     foot = A.cp_law == LAW_FOOT
     a, b, c, d, e, vr = A.foot_law
     sig = []
     for j in range(A.surfaces.shape[0]):
         on = (A.cp_surf_lo <= j) & (j < A.cp_surf_hi)
-        ux, uy, length = A.surf_frame[j]
-        rx = px - (A.surfaces[j, 0] + vd)
-        ry = py - A.surfaces[j, 1]
+        ux, uy = pose[j, 2:4]
+        length = A.surf_frame[j, 2]
+        rx = px - pose[j, 0]
+        ry = py - pose[j, 1]
+        rvx, rvy = relative_velocity(pose[j], px, py, ovel[s, 0] - omega[s] * ly, ovel[s, 1] + omega[s] * lx)
         along = rx * ux + ry * uy
         dist = -rx * uy + ry * ux
         pen = np.maximum(-dist, 1e-300)

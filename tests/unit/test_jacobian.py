@@ -38,7 +38,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from jacobian_helpers import analytic, central_fd, fd_steps, off_switches, switch_signature  # noqa: E402
+from jacobian_helpers import analytic, central_fd, fd_steps, off_switches, poses, relative_velocity, switch_signature  # noqa: E402
 
 from footwell.model.assembly import LAW_FOOT  # noqa: E402
 from footwell.model.schema import MUSCLE_NAMES  # noqa: E402
@@ -59,18 +59,18 @@ PEN_MARGIN = 1e-4  # m
 def contact_state(A, inp, t, x):
     """Per loaded (point, surface): law, penetration, penetration rate and slip velocity."""
     _, omega, origin, ovel, cs, sn = frames_cs(x[:9].copy(), x[9:18].copy(), A.joint_offset)
-    vd, vv, _ = vehicle_motion(t, inp.pulse_t0, inp.pulse_dt, inp.pulse_a, inp.pulse_v, inp.pulse_d)
+    pose = poses(A, inp, t)
     rows = []
     for i in range(A.cp_seg.size):
         s = A.cp_seg[i]
         lx = cs[s] * A.cp_xy[i, 0] - sn[s] * A.cp_xy[i, 1]
         ly = sn[s] * A.cp_xy[i, 0] + cs[s] * A.cp_xy[i, 1]
-        rvx = ovel[s, 0] - omega[s] * ly - vv
-        rvy = ovel[s, 1] + omega[s] * lx
         for j in range(A.cp_surf_lo[i], A.cp_surf_hi[i]):
-            ux, uy, length = A.surf_frame[j]
-            rx = origin[s, 0] + lx - (A.surfaces[j, 0] + vd)
-            ry = origin[s, 1] + ly - A.surfaces[j, 1]
+            ux, uy = pose[j, 2:4]
+            length = A.surf_frame[j, 2]
+            rx = origin[s, 0] + lx - pose[j, 0]
+            ry = origin[s, 1] + ly - pose[j, 1]
+            rvx, rvy = relative_velocity(pose[j], origin[s, 0] + lx, origin[s, 1] + ly, ovel[s, 0] - omega[s] * ly, ovel[s, 1] + omega[s] * lx)
             along = rx * ux + ry * uy
             dist = -rx * uy + ry * ux
             if 0.0 <= along <= length and dist < 0.0:
@@ -436,3 +436,51 @@ def test_knee_bolster_in_contact(model, rng, pulse_on):
             k = origin[A.cp_seg[i] + 1]  # the knee centre (shank origin)
             assert -((k[0] - s[0] - vd) * -u[1] + (k[1] - s[1]) * u[0]) > PEN_MARGIN
         compare(A, inp, t, x, f"knee bolster, pulse {pulse_on}, t = {t:.4f}")
+
+
+#: the intrusion option with every coordinate moving: the toepan translates rearward and up and
+#: turns toe-up about its lower end, the floorpan follows its own profile and turns the other way
+INTRUSION_ON = {"intrusion.toepan.enabled": True, "intrusion.toepan.rearward_m": 0.15, "intrusion.toepan.upward_m": 0.04,
+                "intrusion.toepan.rotation_deg": 12.0, "intrusion.toepan.onset_after_impact_s": 0.0, "intrusion.toepan.duration_s": 0.08,
+                "intrusion.floorpan.enabled": True, "intrusion.floorpan.with_toepan": False, "intrusion.floorpan.rearward_m": 0.08,
+                "intrusion.floorpan.upward_m": 0.02, "intrusion.floorpan.rotation_deg": -6.0, "intrusion.floorpan.pivot_along_m": 0.5,
+                "intrusion.floorpan.onset_after_impact_s": 0.0, "intrusion.floorpan.duration_s": 0.08,
+                "intrusion.floorpan.shape": "smoothstep_c1"}
+
+
+@pytest.mark.parametrize("muscles", ["MN", "NM"])
+def test_crash_states_with_a_moving_rotating_toepan_and_floorpan(model, braking, rng, muscles):
+    """Intrusion on (issue 13): states of a crash while the toepan and floorpan translate and
+    rotate relative to the car (their angular velocity nonzero), feet loaded on the moving
+    surfaces: the rotating surface's velocity field adds -W D Z to dF/dP."""
+    from footwell.experiments.crash import crash_scenarios
+
+    mi = model.with_overrides(INTRUSION_ON)
+    A = mi.arrays
+    x_b, act = braking
+    sc = crash_scenarios(mi, x_b, act, end_time_s=0.15)[muscles]
+    res = simulate(mi, sc)
+    assert res.success
+    inp = make_inputs(mi, sc, sc.initial_state)
+    during = np.flatnonzero((res.t > 0.08) & (res.t < 0.135))
+    picked = {}
+
+    def t_of(r):
+        picked["k"] = int(r.choice(during))
+        return float(res.t[picked["k"]])
+
+    def make(r):
+        x = res.x[picked["k"]].copy()
+        x[:9] += r.normal(0.0, 1e-3, 9)
+        x[9:18] += r.normal(0.0, 0.05, 9)
+        x[18:] += r.normal(0.0, 0.005, 6)
+        return x
+
+    on_moving = 0
+    for t, x in random_acceptable(A, inp, t_of, make, rng, 5):
+        pose = poses(A, inp, t)
+        assert abs(pose[0, 8]) > 0.1 and abs(pose[1, 8]) > 0.05  # both surfaces turning (rad/s)
+        c = contact_state(A, inp, t, x)
+        on_moving += int((c[:, 0] == LAW_FOOT).sum())
+        compare(A, inp, t, x, f"intrusion, crash {muscles}, t = {t:.4f}")
+    assert on_moving >= 5
