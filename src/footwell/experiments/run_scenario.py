@@ -112,7 +112,30 @@ def build(model, sf):
         sc = replace(sc, excitation=history_from_keys(sf.excitation, sf.excitation_target, sc.activation_vector(), t_imp))
     if acts is not None and sf.dynamics_law != "none":
         sc = replace(sc, activation_dynamics=ActivationDynamics.from_params(model.params, sf.dynamics_law))
+    if sf.intrusion.get("source") == "file":
+        from footwell.io.pulse_files import read_intrusion
+        from footwell.io.scenario_file import intrusion_options
+
+        sc = replace(sc, intrusion=read_intrusion(sf.intrusion["file"], **intrusion_options(sf)))
     return sc, opt
+
+
+def intrusion_summary(model, sc, result) -> dict | None:
+    """What moved and how far: the source (file or the intrusion file's profiles), and the largest
+    rearward displacement and rotation of toepan and floorpan over the run; None when off."""
+    from footwell.physics.intrusion import intrusion_enabled
+
+    if sc.pulse is None or (sc.intrusion is None and not intrusion_enabled(model.params)):
+        return None
+    if sc.intrusion is not None:
+        d = sc.intrusion.summary()
+    else:
+        p = model.params["intrusion"]
+        d = {"source": "analytic", **{k: {kk: vv for kk, vv in p[k].items() if kk not in ("source", "assumption")} for k in ("toepan", "floorpan")}}
+    o = result.outputs
+    for k in ("toepan_intrusion_rearward_m", "toepan_rotation_deg", "floorpan_intrusion_rearward_m", "floorpan_rotation_deg"):
+        d[f"max_{k}"] = float(np.max(np.abs(o[k]))) if result.t.size else None
+    return d
 
 
 def result_summary(model, sf, sc, result, pulse, opt, wall_s) -> dict:
@@ -150,7 +173,8 @@ def result_summary(model, sf, sc, result, pulse, opt, wall_s) -> dict:
                      "occupant": None if not sf.occupant else {**sf.occupant, "stature_m": model.params["body"]["body"]["height_m"],
                                                                    "mass_kg": model.params["body"]["body"]["mass_kg"]},
                      "posture": sf.posture, "see_at_slack": sf.see_at_slack, "impact_time_s": sc.impact_time_s,
-                     "end_time_s": sc.end_time_s, "knee_bolster": bool(model.params["knee"]["bolster"]["enabled"])},
+                     "end_time_s": sc.end_time_s, "knee_bolster": bool(model.params["knee"]["bolster"]["enabled"]),
+                     "intrusion": intrusion_summary(model, sc, result)},
         "result": {**d, "max_trunk_forward_m": float(np.max(tf[mask])) if mask.any() else None, "failure_time_s": result.failure_time_s,
                    "failure_variable": result.failure_variable},
         "injury_assessment": injuries,
@@ -179,6 +203,8 @@ def run_scenario_file(model, sf, out_dir, overwrite=False, progress=print, recor
     for key in ("sign_note", "filter_note"):
         if sc.pulse.meta.get(key):
             progress(f"scenario {sf.name}: pulse {key.split('_')[0]}: {sc.pulse.meta[key]}")
+        if sc.intrusion is not None and sc.intrusion.meta.get(key):
+            progress(f"scenario {sf.name}: intrusion {key.split('_')[0]}: {sc.intrusion.meta[key]}")
     progress(f"scenario {sf.name}: simulating to {sc.end_time_s} s, impact at {sc.impact_time_s} s")
     result = simulate(model, sc)
     summary = result_summary(model, sf, sc, result, sc.pulse, opt, time.perf_counter() - t0)
@@ -221,6 +247,10 @@ def print_result(summary: dict) -> None:
             print(f"  {label:26s} {v:9.0f} N at {r[f'time_of_peak_{k}_s']:.4f} s" + (f"   (at impact {pre:.0f} N)" if pre is not None else ""))
     if summary["scenario"].get("knee_bolster"):
         print(f"  {'knee bolster, right/left':26s} {r['peak_F_knee_bolster_r_N']:9.0f} N / {r['peak_F_knee_bolster_l_N']:.0f} N")
+    intr = summary["scenario"].get("intrusion")
+    if intr:
+        print(f"  {'toepan intrusion (' + intr['source'] + ')':26s} {100 * intr['max_toepan_intrusion_rearward_m']:9.1f} cm rearward, "
+              f"{intr['max_toepan_rotation_deg']:.1f} deg")
     print(format_assessment(summary["injury_assessment"]))
 
 

@@ -14,6 +14,13 @@ impact (t = 0 of the test, the trigger).
 
 Sign: SAE J211, +x forward, so a frontal deceleration is negative. A file whose deceleration is
 positive is read with ``sign = "deceleration_positive"``.
+
+The same readers give a test's **intrusion** (displacement) channel with ``quantity="length"``
+(lengths in mm, cm, m or in), and :func:`intrusion_from_channel` / :func:`read_intrusion` turn it
+into a :class:`~footwell.physics.intrusion.MeasuredIntrusion`: the toepan's rearward motion
+relative to the car from the impact on. Sign: an SAE J211 x displacement is positive forward, so
+a rearward intrusion is negative; a file that stores intrusion as positive rearward is read with
+``sign = "rearward_positive"``.
 """
 
 from __future__ import annotations
@@ -35,6 +42,12 @@ ACCEL_UNITS = {"g": G0, "m/s2": 1.0, "m/s^2": 1.0, "m/s**2": 1.0, "mm/s2": 1e-3,
 TIME_UNITS = {"s": 1.0, "ms": 1e-3}
 SIGNS = ("sae", "deceleration_positive")
 FORMATS = ("ev5", "isomme", "csv")
+#: length units of displacement (intrusion) channels, in metres
+LENGTH_UNITS = {"mm": 1e-3, "cm": 1e-2, "m": 1.0, "in": 0.0254}
+#: signs of an intrusion channel: SAE J211 x displacement (+ forward, rearward intrusion negative),
+#: or intrusion stored as positive towards the occupant
+INTRUSION_SIGNS = ("sae", "rearward_positive")
+QUANTITIES = ("acceleration", "length")
 
 
 @dataclass
@@ -75,6 +88,19 @@ def normalise_unit(unit: str) -> str | None:
     aliases = {"g": "g", "gs": "g", "gravity": "g", "g-s": "g", "m/s2": "m/s2", "m/s**2": "m/s2", "m/s^2": "m/s2",
                "m/sec2": "m/s2", "m/sec**2": "m/s2", "mps2": "m/s2", "meters/sec**2": "m/s2", "meters/sec2": "m/s2", "m/s²": "m/s2", "mm/s2": "mm/s2", "ft/s2": "ft/s2"}
     return aliases.get(u)
+
+
+def normalise_length_unit(unit: str) -> str | None:
+    """Map the length-unit spellings of test files to 'mm', 'cm', 'm' or 'in'; None if unknown."""
+    u = unit.strip().lower().replace(" ", "").replace("'", "")
+    aliases = {"mm": "mm", "millimeter": "mm", "millimeters": "mm", "millimetre": "mm", "millimetres": "mm", "cm": "cm",
+               "centimeter": "cm", "centimeters": "cm", "centimetre": "cm", "centimetres": "cm", "m": "m", "meter": "m",
+               "meters": "m", "metre": "m", "metres": "m", "in": "in", "inch": "in", "inches": "in", '"': "in"}
+    return aliases.get(u)
+
+
+def _unit_of(quantity: str, unit: str) -> str | None:
+    return normalise_unit(unit) if quantity == "acceleration" else normalise_length_unit(unit)
 
 
 def _parse_xy_lines(text: str, path: Path) -> tuple[np.ndarray, np.ndarray]:
@@ -204,7 +230,7 @@ def _ev5_delt_s(r: dict, where, line) -> float:
                       "as in NHTSA downloads) or seconds (1e-7 to 0.01)", line=line, key="DELT")
 
 
-def read_ev5(header: Path | str, curve: int | None = None, vehicle: int = 1) -> RawChannel:
+def read_ev5(header: Path | str, curve: int | None = None, vehicle: int = 1, quantity: str = "acceleration") -> RawChannel:
     """The vehicle pulse channel of an NHTSA EV5 ASCII test, as the database serves it.
 
     Without ``curve``: the one curve of vehicle ``vehicle`` that is an x accelerometer (SENTYP
@@ -213,7 +239,10 @@ def read_ev5(header: Path | str, curve: int | None = None, vehicle: int = 1) -> 
     file ``vNNNNN.CCC`` is checked against its record: NLP - NFP + 1 samples, a time column of
     (NFP + k) DELT, seconds (XUNITS), and an acceleration unit (YUNITS). The sign: the Test
     Reference Guide's AXIS is SAE J211 (X positive forward); a record whose AXIS or comment says
-    the axis was reversed is flipped. ``meta['sign_note']`` states which was done."""
+    the axis was reversed is flipped. ``meta['sign_note']`` states which was done.
+
+    ``quantity="length"``: a displacement (intrusion) curve instead, YUNITS a length (MM, CM, M,
+    IN); without ``curve`` the one x-axis (AXIS XG) curve of the vehicle with a length unit."""
     header = Path(header)
     sec = parse_ev5_header(header)
     rows = sec["INSTRUMENTATION"]
@@ -221,7 +250,15 @@ def read_ev5(header: Path | str, curve: int | None = None, vehicle: int = 1) -> 
         if _int_or_none(r["CURNO"]) is None:
             raise _err(header, f"instrumentation record without a numeric curve number (CURNO {r['CURNO']!r})", line=r["_line"], key="CURNO")
     if curve is None:
-        cands = [r for r in rows if ev5_is_vehicle_pulse(r, vehicle)]
+        if quantity == "length":
+            cands = [r for r in rows if _int_or_none(r["VEHNO"]) == vehicle and r["AXIS"].upper().lstrip("-+") == "XG"
+                     and normalise_length_unit(r["YUNITS"]) is not None]
+            if len(cands) != 1:
+                listing = "; ".join(_ev5_describe(r) for r in rows[:20])
+                raise _err(header, f"{len(cands)} x-axis curves of vehicle {vehicle} with a length unit (MM, CM, M, IN); choose the "
+                                   f"intrusion curve with curve = N (scenario files: intrusion.curve). Curves: {listing}", key="curve")
+        else:
+            cands = [r for r in rows if ev5_is_vehicle_pulse(r, vehicle)]
         if not cands:
             acc = [r for r in rows if r["SENTYP"].upper() == "AC"] or rows
             listing = "; ".join(_ev5_describe(r) for r in acc[:20])
@@ -248,9 +285,11 @@ def read_ev5(header: Path | str, curve: int | None = None, vehicle: int = 1) -> 
     t, v = _parse_xy_lines(_read_text(chan), chan)
     if row["XUNITS"].upper() not in ("SEC", "S", "SECONDS", "SECS"):
         raise _err(header, f"XUNITS {row['XUNITS']!r} of curve {curno}: the time column must be in seconds (SEC)", line=line, key="XUNITS")
-    unit = normalise_unit(row["YUNITS"])
+    unit = _unit_of(quantity, row["YUNITS"])
     if unit is None:
-        raise _err(header, f"YUNITS {row['YUNITS']!r} of curve {curno} is not an acceleration unit; allowed: G'S, MPS2 (m/s2)", line=line, key="YUNITS")
+        allowed = "G'S, MPS2 (m/s2)" if quantity == "acceleration" else "MM, CM, M, IN"
+        raise _err(header, f"YUNITS {row['YUNITS']!r} of curve {curno} is not {'an acceleration' if quantity == 'acceleration' else 'a length'} unit; "
+                           f"allowed: {allowed}", line=line, key="YUNITS")
     nfp, nlp = _int_or_none(row["NFP"]), _int_or_none(row["NLP"])
     if nfp is None or nlp is None or nlp < nfp:
         raise _err(header, f"NFP {row['NFP']!r} and NLP {row['NLP']!r} of curve {curno} are not first and last point numbers", line=line, key="NFP")
@@ -306,13 +345,14 @@ def _label_lines(text: str, path: Path) -> tuple[dict[str, str], int]:
     return labels, len(lines)
 
 
-def read_isomme(mme: Path | str, channel: str = "??VEHC*AC[X1]?") -> RawChannel:
+def read_isomme(mme: Path | str, channel: str = "??VEHC*AC[X1]?", quantity: str = "acceleration") -> RawChannel:
     """A channel of an ISO-MME (ISO/TS 13499) test by its code; '?', '*' and '[..]' are
     wildcards (the default matches a vehicle x acceleration, direction 'X' or '1'). Among
     several matches a centre-of-gravity channel (VEHCCG) is taken, otherwise the choice must be
     made explicit. The sampling metadata are checked against the data; the direction (position
     15) and filter class (position 16, and the 'Channel frequency class' header) are read into
-    ``meta`` (:func:`isomme_direction`, :func:`isomme_filter_class`)."""
+    ``meta`` (:func:`isomme_direction`, :func:`isomme_filter_class`). ``quantity="length"``: a
+    displacement channel (e.g. physical dimension DS), its unit a length (mm, cm, m, in)."""
     mme = Path(mme)
     if mme.is_dir():
         found = sorted(mme.glob("*.mme")) + sorted(mme.glob("*.MME"))
@@ -380,9 +420,10 @@ def read_isomme(mme: Path | str, channel: str = "??VEHC*AC[X1]?") -> RawChannel:
     if not np.all(np.isfinite(v)):
         raise _err(path, "holds NaN or Inf values")
     unit_raw = labels.get("unit", "")
-    unit = normalise_unit(unit_raw)
+    unit = _unit_of(quantity, unit_raw)
     if unit is None:
-        raise _err(path, f"unknown unit {unit_raw!r}; allowed: g, m/s**2", key="Unit")
+        allowed = "g, m/s**2" if quantity == "acceleration" else "mm, cm, m, in"
+        raise _err(path, f"unknown unit {unit_raw!r}; allowed: {allowed}", key="Unit")
     t = t0 + dt * np.arange(v.size)
     to_sae, sign_note = isomme_direction(code, path)
     filtered, filter_note = isomme_filter_class(code, labels.get("channel frequency class", ""), path)
@@ -442,14 +483,18 @@ def isomme_filter_class(code: str, cfc_header: str, where) -> tuple[object, str]
 
 
 # ---------------------------------------------------------------- CSV
-def read_csv_pulse(path: Path | str, time_unit: str = "s", accel_unit: str = "g", time_column: int | str = 0, accel_column: int | str = 1) -> RawChannel:
+def read_csv_pulse(path: Path | str, time_unit: str = "s", accel_unit: str = "g", time_column: int | str = 0, accel_column: int | str = 1,
+                   quantity: str = "acceleration") -> RawChannel:
     """Two columns (time, acceleration) of a CSV file; a header row is optional. Units must be
-    declared: time in s or ms, acceleration in g or m/s2."""
+    declared: time in s or ms, acceleration in g or m/s2. ``quantity="length"``: the second
+    column is a displacement, ``accel_unit`` its length unit (mm, cm, m, in)."""
     path = Path(path)
     if time_unit not in TIME_UNITS:
         raise _err(path, f"time unit {time_unit!r} not allowed; allowed: {', '.join(TIME_UNITS)}", key="time_unit")
-    unit = normalise_unit(accel_unit)
+    unit = _unit_of(quantity, accel_unit)
     if unit is None:
+        if quantity == "length":
+            raise _err(path, f"length unit {accel_unit!r} not allowed; allowed: {', '.join(LENGTH_UNITS)}", key="unit")
         raise _err(path, f"acceleration unit {accel_unit!r} not allowed; allowed: g, m/s2", key="accel_unit")
     text = _read_text(path)
     sample = text[:4096]
@@ -605,3 +650,112 @@ def read_pulse(path: Path | str, fmt: str | None = None, *, channel: str | None 
     else:
         raw = read_csv_pulse(path, time_unit=time_unit, accel_unit=accel_unit)
     return pulse_from_channel(raw, cfc=cfc, sign=sign, bias_window_s=bias_window_s)
+
+
+# ---------------------------------------------------------------- intrusion (displacement) channels
+def intrusion_from_channel(raw: RawChannel, sign: str | None = None, cfc: int | str | None = "auto", floorpan: bool = False,
+                           impact_time_in_file_s: float = 0.0):
+    """A displacement channel as a :class:`~footwell.physics.intrusion.MeasuredIntrusion`: in
+    metres, positive rearward (towards the occupant), relative to the car, from the impact on.
+
+    ``sign``: None takes the file's metadata (EV5 axis, ISO-MME direction; a CSV has none, so SAE
+    J211 is assumed and said): an SAE x displacement is positive forward, so rearward = -x.
+    ``"sae"`` or ``"rearward_positive"`` states the file's convention. An intrusion that would
+    end forward of where it started is refused unless the sign was given (a sign error is never
+    used silently). The pre-impact mean is removed (when there are samples before the impact),
+    then the value at the impact, so the toepan starts in place. ``cfc``: ``"auto"`` (default)
+    filters at CFC 60 unless the file says the channel is already filtered (the contacts use the
+    displacement's time derivative, and a derivative of unfiltered noise is large: the synthetic
+    file's 0.3 mm noise at 10 kHz gives 12 m/s peaks unfiltered, 4.5 m/s at CFC 60 against the
+    ramp's 4.4 m/s); 60, 180, 600 or 1000 filters with that SAE J211 class; None or 0, no filter. ``floorpan``:
+    the floorpan moves with the toepan. ``meta['sign_note']`` and ``meta['filter_note']`` say
+    what was done."""
+    from footwell.io.cfc_filter import CFC_CLASSES, cfc_filter, remove_bias
+    from footwell.physics.intrusion import MeasuredIntrusion
+
+    where = raw.source
+    if sign is not None and sign not in INTRUSION_SIGNS:
+        raise _err(where, f"sign {sign!r} not allowed; allowed: {', '.join(INTRUSION_SIGNS)}", key="sign")
+    if cfc is not None and cfc != "auto" and cfc != 0 and cfc not in CFC_CLASSES:
+        raise _err(where, f"cfc {cfc!r} is not an SAE J211 class; allowed: auto, 0 (no filter), {', '.join(map(str, CFC_CLASSES))}", key="cfc")
+    if raw.unit not in LENGTH_UNITS:
+        raise _err(where, f"unit {raw.unit!r} is not a length unit; allowed: {', '.join(LENGTH_UNITS)}", key="unit")
+    t = np.asarray(raw.time_s, float) - impact_time_in_file_s
+    x = np.asarray(raw.values, float) * LENGTH_UNITS[raw.unit]
+    d = np.diff(t)
+    if np.any(d <= 0):
+        k = int(np.argmax(d <= 0))
+        raise _err(where, f"time does not increase at sample {k + 1} (t = {t[k]:.6g} then {t[k + 1]:.6g} s)")
+    file_note = raw.meta.get("sign_note") or f"{raw.meta.get('format', 'file')} {Path(where).name}: no sign metadata; SAE J211 sign (+x forward, rearward intrusion negative) assumed"
+    if sign is None:
+        to_rear, sign_note = -float(raw.meta.get("to_sae_factor", 1.0)), file_note + "; rearward intrusion = -x"
+    else:
+        to_rear = -1.0 if sign == "sae" else 1.0
+        sign_note = f"sign given as {sign!r}" + (" (rearward intrusion = -x)" if sign == "sae" else " (values are rearward intrusion)")
+        if raw.meta.get("sign_note"):
+            sign_note += f"; this overrides the file's metadata ({raw.meta['sign_note']})"
+    r = to_rear * x
+    in_file = raw.meta.get("filter_in_file_note", "")
+    if cfc == "auto":
+        cfc_used = None if raw.meta.get("filtered_in_file") is not None else 60
+    else:
+        cfc_used = None if not cfc else int(cfc)
+    if cfc_used is not None:
+        dt = float(np.median(d))
+        if np.max(np.abs(d - dt)) > 1e-3 * dt:  # non-uniform sampling: resample onto the median interval
+            tt = np.arange(t[0], t[-1] + 0.5 * dt, dt)
+            r = np.interp(tt, t, r)
+            t = tt
+        r = cfc_filter(r, dt, cfc_used)
+        filter_note = (f"{in_file}; " if in_file else "") + (f"filtered at CFC {cfc_used} (SAE J211-1)"
+                                                              + (" (cfc auto)" if cfc == "auto" else " as asked"))
+        if raw.meta.get("filtered_in_file") is not None:
+            filter_note += " although the data were already filtered: filtered again"
+    elif cfc == "auto":
+        filter_note = f"{in_file}; used as it is (no further filtering; cfc = N filters it again)"
+    else:
+        filter_note = (f"{in_file}; " if in_file else "") + "not filtered (cfc 0 given)"
+    r, bias = remove_bias(t, r)
+    keep = t >= -1e-12
+    if keep.sum() < 4:
+        raise _err(where, f"holds {int(keep.sum())} samples from the impact (t = 0) on; an intrusion needs at least 4 "
+                          f"(data from {t[0]:.4g} to {t[-1]:.4g} s)")
+    at_impact = float(np.interp(0.0, t, r))
+    t, r = t[keep], r[keep] - at_impact
+    if t[0] > 1e-12:  # the impact itself, where the toepan is in place
+        t, r = np.concatenate(([0.0], t)), np.concatenate(([0.0], r))
+    else:
+        t[0], r[0] = 0.0, 0.0
+    if r[-1] < 0.0 and sign is None:
+        raise _err(where, f"with the sign taken from the file ({sign_note}) the toepan ends {-r[-1] * 100:.1f} cm forward of where it "
+                          "started, away from the occupant. If the file stores intrusion as positive rearward, give sign = "
+                          "\"rearward_positive\" (scenario files: intrusion.sign); to use it as it is, sign = \"sae\"", key="sign")
+    meta = {**{k: v for k, v in raw.meta.items() if k not in ("sign_note", "to_sae_factor")}, "file": raw.source, "unit": raw.unit,
+            "sign": sign or "from the file", "sign_note": sign_note, "filter_note": filter_note, "cfc": cfc_used,
+            "bias_removed_m": bias, "value_at_impact_removed_m": at_impact}
+    return MeasuredIntrusion(t, r, floorpan=bool(floorpan), name=Path(raw.source).name, meta=meta)
+
+
+def read_intrusion(path: Path | str, fmt: str | None = None, *, channel: str | None = None, curve: int | None = None, vehicle: int = 1,
+                   time_unit: str = "s", unit: str = "mm", cfc: int | str | None = "auto", sign: str | None = None, floorpan: bool = False):
+    """Read a toepan intrusion (displacement) channel of any supported format (by extension when
+    ``fmt`` is None): EV5 (``curve``, or the one x-axis curve with a length unit), ISO-MME
+    (``channel``: a code or pattern, default any x displacement ``*DS[X1]?``), CSV (columns time
+    and displacement; ``time_unit``, ``unit`` and, by name or index, ``channel`` for the value
+    column). ``sign``, ``cfc`` and ``floorpan`` as in :func:`intrusion_from_channel`."""
+    path = Path(path)
+    if fmt is None:
+        ext = path.suffix.lower()
+        fmt = "ev5" if ext == ".ev5" else "isomme" if ext == ".mme" or path.is_dir() else "csv"
+    if fmt not in FORMATS:
+        raise _err(path, f"format {fmt!r} not allowed; allowed: {', '.join(FORMATS)}", key="format")
+    if fmt == "ev5":
+        raw = read_ev5(path, curve=curve, vehicle=vehicle, quantity="length")
+    elif fmt == "isomme":
+        raw = read_isomme(path, channel=channel or "*DS[X1]?", quantity="length")
+    else:
+        col: int | str = 1
+        if channel:
+            col = int(channel) if channel.isdigit() else channel
+        raw = read_csv_pulse(path, time_unit=time_unit, accel_unit=unit, accel_column=col, quantity="length")
+    return intrusion_from_channel(raw, sign=sign, cfc=cfc, floorpan=floorpan)

@@ -20,6 +20,9 @@ TIMESERIES_COLUMNS = (
     + [f"activation_{m}" for m in MUSCLE_NAMES]
     # the knee bolster option (zero forces while it is off) and the femur load cells
     + ["F_femur_r_N", "F_femur_l_N", "F_femur_muscle_r_N", "F_knee_bolster_r_N", "F_knee_bolster_l_N", "knee_gap_r_m", "knee_gap_l_m"]
+    # the intrusion option (zeros while it is off): toepan and floorpan motion relative to the car
+    + ["toepan_intrusion_rearward_m", "toepan_intrusion_upward_m", "toepan_rotation_deg",
+       "floorpan_intrusion_rearward_m", "floorpan_intrusion_upward_m", "floorpan_rotation_deg"]
 )
 
 

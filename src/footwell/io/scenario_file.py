@@ -27,6 +27,13 @@
                       contact, an option beyond the paper (off without this table); each key is a
                       shorthand for a knee-file parameter (KNEE_BOLSTER_KEYS), the file's value
                       where a key is absent
+    [intrusion]       source = "analytic" | "file" (required in the table): toepan intrusion, an
+                      option beyond the paper (off without this table). analytic: rearward_m,
+                      upward_m, rotation_deg, pivot_along_m, onset_after_impact_s, duration_s,
+                      shape, shorthands for intrusion-file parameters (INTRUSION_KEYS; the file's
+                      value where absent). file: file, format, channel (ISO-MME code or CSV
+                      column), curve (EV5), vehicle, time_unit, unit (mm, cm, m, in), sign, cfc.
+                      floorpan = true moves the floorpan with the toepan (default false)
 
 Validated like the parameter files: every problem reported at once with file, line, key, value
 and what is allowed; unknown names get suggestions. Relative paths are relative to the file.
@@ -39,10 +46,10 @@ from pathlib import Path
 
 from footwell.errors import FootwellInputError, Problem
 from footwell.io.cfc_filter import CFC_CLASSES
-from footwell.io.pulse_files import FORMATS, SIGNS, TIME_UNITS
+from footwell.io.pulse_files import FORMATS, INTRUSION_SIGNS, LENGTH_UNITS, SIGNS, TIME_UNITS
 from footwell.io.validated_toml import Block, Flag, Num, Spec, Text, Vec, key_lines, read_toml, validate
 from footwell.model.occupant import MASS_RANGE_KG, OCCUPANTS, STATURE_RANGE_M
-from footwell.model.schema import KNEE, MUSCLE_NAMES
+from footwell.model.schema import INTRUSION, KNEE, MUSCLE_NAMES
 from footwell.physics.activation_dynamics import LAWS as ACTIVATION_LAWS
 from footwell.physics.activation_dynamics import SHAPES as EXCITATION_SHAPES
 from footwell.physics.vehicle_pulse import SHAPES
@@ -61,6 +68,20 @@ KNEE_BOLSTER_KEYS = {
     "damping_s_per_m": "knee.bolster_contact.damping_s_per_m",
     "knee_radius_m": "knee.bolster_contact.knee_radius_m",
 }
+
+
+#: the scenario file's [intrusion] keys of an analytic profile and the intrusion-file parameters they set
+INTRUSION_KEYS = {k: f"intrusion.toepan.{k}" for k in ("rearward_m", "upward_m", "rotation_deg", "pivot_along_m", "onset_after_impact_s",
+                                                       "duration_s", "shape")}
+#: the [intrusion] keys of a test-file source
+INTRUSION_FILE_KEYS = ("file", "format", "channel", "curve", "vehicle", "time_unit", "unit", "sign", "cfc")
+INTRUSION_SOURCES = ("analytic", "file")
+
+
+def _intrusion_field(key: str):
+    """The intrusion file's spec of a toepan parameter; "absent" defaults (the file's value)."""
+    spec = INTRUSION.blocks["toepan"].fields[key]
+    return replace(spec, default="") if key == "shape" else replace(spec, lo=None, hi=None, default=-1e30)
 
 
 def _knee_field(name: str):
@@ -134,6 +155,27 @@ SCENARIO_SPEC = Spec(
                            "mass_kg": Num("kg", MASS_RANGE_KG[0], MASS_RANGE_KG[1], default=-1.0)}, cited=False, optional=True),
         "outputs": Block({"figures": Flag(default=True), "animation": Flag(default=False), "opensim": Flag(default=False)}, cited=False, optional=True),
         "knee_bolster": Block({k: _knee_field(v) for k, v in KNEE_BOLSTER_KEYS.items()}, cited=False, optional=True),
+        # not in the paper: toepan (and floorpan) intrusion
+        "intrusion": Block(
+            {
+                "source": Text(INTRUSION_SOURCES),
+                "floorpan": Flag(default=False),
+                **{k: _intrusion_field(k) for k in INTRUSION_KEYS},
+                "file": Text(default=""),
+                "format": Text(FORMATS + ("auto",), default="auto"),
+                "channel": Text(default=""),
+                "curve": Num("1", 0, 999, integer=True, default=-1),
+                "vehicle": Num("1", 1, 9, integer=True, default=1),
+                "time_unit": Text(tuple(TIME_UNITS), default="s"),
+                "unit": Text(tuple(LENGTH_UNITS), default="mm"),
+                # absent: from the file's metadata (EV5 axis, ISO-MME direction; CSV: SAE assumed)
+                "sign": Text(INTRUSION_SIGNS, default=""),
+                # absent: CFC 60 unless the file says the channel is already filtered; 0: no filter
+                "cfc": Num("1", 0, 1000, integer=True, default=-1),
+            },
+            cited=False,
+            optional=True,
+        ),
     },
 )
 
@@ -164,6 +206,9 @@ class ScenarioFile:
     text: str = field(repr=False, default="")
     #: the [knee_bolster] table's keys that were given (they are also in ``parameters``, by name)
     knee_bolster: dict = field(default_factory=dict)
+    #: the [intrusion] table's keys that were given: source, floorpan, and the analytic profile's
+    #: keys (also in ``parameters``, by name) or the file's (``file`` an absolute path)
+    intrusion: dict = field(default_factory=dict)
 
 
 def _flatten(d: dict, prefix: str = "") -> dict:
@@ -305,6 +350,7 @@ def load_scenario(path: Path | str) -> ScenarioFile:
             continue
         knee[key] = kb[key]
         params[name] = kb[key]
+    intrusion = _intrusion(clean.get("intrusion"), params, path, lines, problems)
     timing = clean.get("timing", {})
     imp = timing.get("impact_time_s", -1.0)
     end = timing.get("end_time_s", 0.3)
@@ -326,8 +372,79 @@ def load_scenario(path: Path | str) -> ScenarioFile:
         braking_activations={m: bract.get(m, 0.0) for m in MUSCLE_NAMES} if bract else None,
         pulse=pulse, impact_time_s=None if imp < 0 else imp, end_time_s=end, solver=clean.get("solver", {}), parameters=params,
         outputs=clean.get("outputs", {"figures": True, "animation": False, "opensim": False}), text=text, occupant=occ or None,
-        knee_bolster=knee,
+        knee_bolster=knee, intrusion=intrusion,
     )
 
 
-__all__ = ["SCENARIO_SPEC", "KNEE_BOLSTER_KEYS", "ScenarioFile", "load_scenario", "check_excitation", "EXCITATION_KEYS"]
+def _intrusion(tab: dict | None, params: dict, path: Path, lines: dict, problems: list) -> dict:
+    """Check the [intrusion] table; an analytic profile's keys go into ``params`` by name (with
+    intrusion.toepan.enabled, and with floorpan = true the floorpan moving with the toepan)."""
+    if not tab:
+        return {}
+    where = str(path)
+    src = tab["source"]
+    given = {k for k in tab if k in lines_keys(lines, "intrusion")} | {k for k in INTRUSION_KEYS if tab.get(k) not in (-1e30, "", None)}
+    out = {"source": src, "floorpan": bool(tab.get("floorpan", False))}
+    if src == "analytic":
+        for k in sorted(given & set(INTRUSION_FILE_KEYS)):
+            problems.append(Problem(where, f"{k} is used by source = \"file\" only (analytic keys: {', '.join(INTRUSION_KEYS)})",
+                                    key=f"intrusion.{k}", line=lines.get(f"intrusion.{k}")))
+        sets = {"intrusion.toepan.enabled": True}
+        if out["floorpan"]:
+            sets.update({"intrusion.floorpan.enabled": True, "intrusion.floorpan.with_toepan": True})
+        for k, name in INTRUSION_KEYS.items():
+            if k in given:
+                fspec = INTRUSION.blocks["toepan"].fields[k]
+                value, err = fspec.check(tab[k])
+                if err:
+                    problems.append(Problem(where, err, key=f"intrusion.{k}", line=lines.get(f"intrusion.{k}")))
+                    continue
+                sets[name] = value
+                out[k] = value
+        for name, value in sets.items():
+            if name in params:
+                problems.append(Problem(where, f"{name} is set twice: by [intrusion] and in [parameters]; keep one", key="intrusion",
+                                        line=lines.get("intrusion")))
+            else:
+                params[name] = value
+        return out
+    for k in sorted(given & set(INTRUSION_KEYS)):
+        problems.append(Problem(where, f"{k} is used by source = \"analytic\" only (file keys: {', '.join(INTRUSION_FILE_KEYS)})",
+                                key=f"intrusion.{k}", line=lines.get(f"intrusion.{k}")))
+    f = tab.get("file", "")
+    if not f:
+        problems.append(Problem(where, "source = \"file\" needs file = \"PATH\"", key="intrusion.file", line=lines.get("intrusion")))
+    else:
+        fp = (path.parent / f) if not Path(f).is_absolute() else Path(f)
+        if not fp.exists():
+            problems.append(Problem(where, f"intrusion file {fp} not found", key="intrusion.file", line=lines.get("intrusion.file")))
+        f = str(fp)
+    cfc = tab.get("cfc", -1)
+    if cfc != -1 and cfc not in (0,) + CFC_CLASSES:
+        problems.append(Problem(where, f"cfc = {cfc} is not a J211 class; allowed: 0 (no filter), {', '.join(map(str, CFC_CLASSES))}",
+                                key="intrusion.cfc", line=lines.get("intrusion.cfc")))
+    for name in ("intrusion.toepan.enabled", "intrusion.floorpan.enabled"):
+        if params.get(name):
+            problems.append(Problem(where, f"{name} = true in [parameters] and source = \"file\": the file's intrusion replaces the "
+                                           "analytic profiles; keep one", key="intrusion.source", line=lines.get("intrusion.source")))
+    out.update({k: tab[k] for k in INTRUSION_FILE_KEYS if k in tab})
+    out["file"] = f
+    return out
+
+
+def lines_keys(lines: dict, table: str) -> set:
+    """The keys of ``table`` that appear in the file (by the line map of key_lines)."""
+    pre = f"{table}."
+    return {k[len(pre):] for k in lines if k.startswith(pre) and "." not in k[len(pre):]}
+
+
+def intrusion_options(sf: "ScenarioFile") -> dict:
+    """The read_intrusion keywords of a scenario file's [intrusion] source = "file"."""
+    t = sf.intrusion
+    return {"fmt": None if t.get("format", "auto") == "auto" else t["format"], "channel": t.get("channel") or None,
+            "curve": None if t.get("curve", -1) < 0 else t["curve"], "vehicle": t.get("vehicle", 1), "time_unit": t.get("time_unit", "s"),
+            "unit": t.get("unit", "mm"), "cfc": {-1: "auto", 0: None}.get(t.get("cfc", -1), t.get("cfc")), "sign": t.get("sign") or None,
+            "floorpan": bool(t.get("floorpan", False))}
+
+
+__all__ = ["SCENARIO_SPEC", "KNEE_BOLSTER_KEYS", "INTRUSION_KEYS", "intrusion_options", "ScenarioFile", "load_scenario", "check_excitation", "EXCITATION_KEYS"]

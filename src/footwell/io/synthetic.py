@@ -35,6 +35,16 @@ def write_ev5(directory: Path | str, test_no: int, t: np.ndarray, accel_g: np.nd
     microseconds, NFP negative for pre-trigger points), and one file ``vNNNNN.CCC`` per curve of
     ``time<TAB>value`` lines. ``t`` must be uniformly sampled on a grid of whole microseconds.
     ``extra_curves``: {curve: (SENATT code, AXIS code, comment)}, each holding 0.1 x the signal."""
+    curves = {curve: ("AC", attachment, "XG", "G'S", comment, np.asarray(accel_g, float))}
+    for c, (senatt, axis, inscom) in (extra_curves or {}).items():
+        curves[c] = ("AC", senatt, axis, "G'S", inscom, 0.1 * np.asarray(accel_g, float))
+    return write_ev5_curves(directory, test_no, t, curves)
+
+
+def write_ev5_curves(directory: Path | str, test_no: int, t: np.ndarray, curves: dict) -> Path:
+    """An EV5 test of several curves of any sensor type on one time grid (as :func:`write_ev5`):
+    ``curves`` is {curve: (SENTYP, SENATT, AXIS, YUNITS, comment, values)}, e.g. an
+    accelerometer ("AC", ..., "G'S") and a displacement curve ("DS", ..., "MM")."""
     d = Path(directory)
     d.mkdir(parents=True, exist_ok=True)
     stem = f"v{test_no:05d}"
@@ -42,11 +52,10 @@ def write_ev5(directory: Path | str, test_no: int, t: np.ndarray, accel_g: np.nd
     nfp = int(round(t[0] / (delt_us * 1e-6)))
     nlp = nfp + t.size - 1
 
-    def record(c, senatt, axis, inscom):
-        return "|".join(["1", str(c), "AC", "NA", senatt, axis, "SEC", "G'S", "2800", "SYNTHETIC", "01/JAN/2000", "1", "100", "0",
+    def record(c, sentyp, senatt, axis, yunits, inscom):
+        return "|".join(["1", str(c), sentyp, "NA", senatt, axis, "SEC", yunits, "2800", "SYNTHETIC", "01/JAN/2000", "1", "100", "0",
                          str(nfp), str(nlp), str(delt_us), "AM", "P", inscom])
 
-    curves = {curve: (attachment, "XG", comment), **(extra_curves or {})}
     lines = [
         f"# Source: SYNTHETIC file written by footwell (not NHTSA data) - Test Number: {test_no:05d}",
         "----- EV5 -----",
@@ -56,19 +65,20 @@ def write_ev5(directory: Path | str, test_no: int, t: np.ndarray, accel_g: np.nd
         "----- VEHICLE -----",
         "|".join(["1", "SYNTHETIC", "SYNTHETIC", "2000"] + [""] * 77),
         "----- INSTRUMENTATION -----",
-        *[record(c, *spec) for c, spec in curves.items()],
+        *[record(c, *spec[:5]) for c, spec in curves.items()],
         "----- END -----",
     ]
     header = d / f"{stem}.EV5"
     write_text(header, "\n".join(lines) + "\n")
-    for c in curves:
-        scale = 1.0 if c == curve else 0.1
-        write_text(d / f"{stem}.{c:03d}", "\n".join(f"{ti:.6f}\t{scale * ai:.6f}" for ti, ai in zip(t, accel_g)) + "\n")
+    for c, spec in curves.items():
+        write_text(d / f"{stem}.{c:03d}", "\n".join(f"{ti:.6f}\t{vi:.6f}" for ti, vi in zip(t, spec[5])) + "\n")
     return header
 
 
-def write_isomme(directory: Path | str, test: str, t: np.ndarray, accel_g: np.ndarray, code: str = "10VEHCCG0000ACX0") -> Path:
-    """An ISO-MME test: test.mme, Channel/test.chn and Channel/test.001."""
+def write_isomme(directory: Path | str, test: str, t: np.ndarray, accel_g: np.ndarray, code: str = "10VEHCCG0000ACX0", unit: str = "g",
+                 what: str = "vehicle CG acceleration x") -> Path:
+    """An ISO-MME test: test.mme, Channel/test.chn and Channel/test.001 (one channel, ``code``,
+    in ``unit``; e.g. a displacement channel code ...DSX0 in mm)."""
     d = Path(directory)
     (d / "Channel").mkdir(parents=True, exist_ok=True)
     dt = float(t[1] - t[0])
@@ -81,13 +91,13 @@ def write_isomme(directory: Path | str, test: str, t: np.ndarray, accel_g: np.nd
     write_text(d / "Channel" / f"{test}.chn", "\n".join([
         "Instrumentation standard    :ISO 6487",
         "Number of channels          :1",
-        f"Name of channel 001         :{code} / vehicle CG acceleration x",
+        f"Name of channel 001         :{code} / {what}",
     ]) + "\n")
     header = [
         "Data format edition number  :1.6",
-        "Name of the channel         :vehicle CG acceleration x",
+        f"Name of the channel         :{what}",
         f"Channel code                :{code}",
-        "Unit                        :g",
+        f"Unit                        :{unit}",
         f"Sampling interval           :{dt:.8f}",
         f"Time of first sample        :{t[0]:.8f}",
         f"Number of samples           :{t.size}",
