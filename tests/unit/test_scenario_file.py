@@ -116,3 +116,84 @@ def test_solver_method_applies_to_both_phases_unless_pre_impact_method_is_given(
     assert (sc.solver.method, sc.solver.pre_impact_method, sc.solver.rtol) == ("bdf", "bdf", 1e-5)
     with pytest.raises(FootwellInputError, match="pre_impact_method"):
         load_scenario(write(tmp_path, base + '[solver]\npre_impact_method = "euler"\n', "v.toml"))
+
+
+_INTR_HEAD = """[scenario]
+name = "i"
+[muscles]
+mode = "none"
+[initial_state]
+posture = "design"
+"""
+
+
+def test_intrusion_analytic_keys_set_the_intrusion_parameters(tmp_path):
+    sf = load_scenario(write(tmp_path, _INTR_HEAD + """[intrusion]
+source = "analytic"
+rearward_m = 0.17
+rotation_deg = 5.0
+shape = "smoothstep_c1"
+floorpan = true
+"""))
+    assert sf.parameters == {"intrusion.toepan.enabled": True, "intrusion.floorpan.enabled": True, "intrusion.floorpan.with_toepan": True,
+                             "intrusion.toepan.rearward_m": 0.17, "intrusion.toepan.rotation_deg": 5.0, "intrusion.toepan.shape": "smoothstep_c1"}
+    assert sf.intrusion["source"] == "analytic" and sf.intrusion["floorpan"] is True
+    none = load_scenario(write(tmp_path, _INTR_HEAD, "n.toml"))
+    assert none.intrusion == {} and not any(k.startswith("intrusion.") for k in none.parameters)
+
+
+def test_intrusion_file_source_keys(tmp_path):
+    (tmp_path / "d.csv").write_text("t,x\n0,0\n1,1\n2,2\n3,3\n")
+    sf = load_scenario(write(tmp_path, _INTR_HEAD + """[intrusion]
+source = "file"
+file = "d.csv"
+unit = "cm"
+sign = "rearward_positive"
+cfc = 0
+"""))
+    from footwell.io.scenario_file import intrusion_options
+
+    assert sf.intrusion["file"] == str(tmp_path / "d.csv")
+    assert intrusion_options(sf) == {"fmt": None, "channel": None, "curve": None, "vehicle": 1, "time_unit": "s", "unit": "cm", "cfc": None,
+                                     "sign": "rearward_positive", "floorpan": False}
+    assert not any(k.startswith("intrusion.") for k in sf.parameters)
+
+
+def test_intrusion_table_problems_are_reported_together_with_lines(tmp_path):
+    p = write(tmp_path, _INTR_HEAD + """[intrusion]
+source = "analytic"
+rearward_m = 13.0
+shape = "cosine"
+""")
+    with pytest.raises(FootwellInputError) as e:
+        load_scenario(p)
+    msg = str(e.value)
+    assert f"{p}:9: intrusion.rearward_m: 13.0 is out of range; allowed: a number >= -0.3 and <= 0.6 m" in msg
+    assert f"{p}:10: intrusion.shape: 'cosine' is not allowed" in msg
+    p1 = write(tmp_path, _INTR_HEAD + """[intrusion]
+source = "analytic"
+unit = "cm"
+
+[parameters]
+"intrusion.toepan.enabled" = true
+""", "c.toml")
+    with pytest.raises(FootwellInputError) as e:
+        load_scenario(p1)
+    msg = str(e.value)
+    assert f"{p1}:9: intrusion.unit: unit is used by source = \"file\" only" in msg
+    assert "intrusion.toepan.enabled is set twice: by [intrusion] and in [parameters]" in msg
+    p2 = write(tmp_path, _INTR_HEAD + """[intrusion]
+source = "file"
+file = "missing.ev5"
+rearward_m = 0.1
+cfc = 55
+""", "f.toml")
+    with pytest.raises(FootwellInputError) as e:
+        load_scenario(p2)
+    msg = str(e.value)
+    assert "intrusion.file: intrusion file" in msg and "not found" in msg
+    assert "intrusion.rearward_m: rearward_m is used by source = \"analytic\" only" in msg
+    assert "intrusion.cfc: cfc = 55 is not a J211 class" in msg
+    p3 = write(tmp_path, _INTR_HEAD + "[intrusion]\nsource = \"measured\"\n", "g.toml")
+    with pytest.raises(FootwellInputError, match="intrusion.source: 'measured' is not allowed"):
+        load_scenario(p3)

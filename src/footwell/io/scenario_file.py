@@ -79,9 +79,9 @@ INTRUSION_SOURCES = ("analytic", "file")
 
 
 def _intrusion_field(key: str):
-    """The intrusion file's spec of a toepan parameter; "absent" defaults (the file's value)."""
+    """The intrusion file's spec of a toepan parameter, with an "absent" default (the file's value)."""
     spec = INTRUSION.blocks["toepan"].fields[key]
-    return replace(spec, default="") if key == "shape" else replace(spec, lo=None, hi=None, default=-1e30)
+    return replace(spec, default="" if key == "shape" else -1e30)
 
 
 def _knee_field(name: str):
@@ -394,13 +394,8 @@ def _intrusion(tab: dict | None, params: dict, path: Path, lines: dict, problems
             sets.update({"intrusion.floorpan.enabled": True, "intrusion.floorpan.with_toepan": True})
         for k, name in INTRUSION_KEYS.items():
             if k in given:
-                fspec = INTRUSION.blocks["toepan"].fields[k]
-                value, err = fspec.check(tab[k])
-                if err:
-                    problems.append(Problem(where, err, key=f"intrusion.{k}", line=lines.get(f"intrusion.{k}")))
-                    continue
-                sets[name] = value
-                out[k] = value
+                sets[name] = tab[k]
+                out[k] = tab[k]
         for name, value in sets.items():
             if name in params:
                 problems.append(Problem(where, f"{name} is set twice: by [intrusion] and in [parameters]; keep one", key="intrusion",
