@@ -23,7 +23,7 @@ def test_same_inputs_and_seed_give_bit_identical_outputs(tmp_path):
     assert s["seed"] == 2004 and s["footwell_version"] and s["solver"]["rtol"] > 0
     from footwell.model.model import KINDS
 
-    assert set(s["provenance"]["sha256"]) == set(KINDS) and "knee" in KINDS and s["result"]["wall_s"] is None
+    assert set(s["provenance"]["sha256"]) == set(KINDS) and "knee" in KINDS and "restraints" in KINDS and s["result"]["wall_s"] is None
 
 
 def test_an_interrupted_run_is_marked_and_leaves_no_partial_file(tmp_path):

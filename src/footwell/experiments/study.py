@@ -46,9 +46,11 @@ from footwell.io.study_file import ACTIVATION_GROUPS, STANDARD_CRASHES, StudyFil
 from footwell.model.schema import MUSCLE_NAMES
 
 PEAKS = ("F_RF_N", "F_AT_N", "F_AJ_N", "F_AJC_N")
-#: model parameters that no braking simulation reads (belts and penetration limits act only in
-#: crashes, the pulse file only defines the default pulse)
-NOT_BRAKING = ("contact.belts.", "contact.penetration_limits.", "pulse.", "knee.femur_load_cell.")
+#: model parameters that no braking simulation reads (belts, the belt options and penetration
+#: limits act only in crashes, the pulse file only defines the default pulse; the pelvis contact
+#: is a contact point, so braking is solved again for it)
+NOT_BRAKING = ("contact.belts.", "contact.penetration_limits.", "pulse.", "knee.femur_load_cell.", "restraints.belt_damping.",
+               "restraints.pretensioner.", "restraints.load_limiter.")
 #: femur load-cell peaks (crash phase) in every study row; flagged with the FMVSS 208 thresholds
 FEMUR_PEAKS = ("F_femur_r_N", "F_femur_l_N", "F_femur_muscle_r_N")
 STATUS_ORDER = ("success", "failed", "error")

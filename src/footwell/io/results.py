@@ -23,6 +23,8 @@ TIMESERIES_COLUMNS = (
     # the intrusion option (zeros while it is off): toepan and floorpan motion relative to the car
     + ["toepan_intrusion_rearward_m", "toepan_intrusion_upward_m", "toepan_rotation_deg",
        "floorpan_intrusion_rearward_m", "floorpan_intrusion_upward_m", "floorpan_rotation_deg"]
+    # restraint options (issue 13): the pelvis point's clearance from the seat back (m, < 0 behind it)
+    + ["pelvis_back_gap_m"]
 )
 
 
@@ -40,7 +42,8 @@ def timeseries_table(result: SimulationResult) -> dict[str, np.ndarray]:
         "F_foot_r_total_N": _resultant(o, ("rearfoot_r", "forefoot_r")),
         "F_foot_l_total_N": _resultant(o, ("rearfoot_l", "forefoot_l")),
         "F_seat_pan_total_N": _resultant(o, ("seat_pan_r", "seat_pan_l")),
-        "F_seat_back_total_N": _resultant(o, ("seat_back",)),
+        # the seat back's two torso points and, when that option is on, its pelvis point
+        "F_seat_back_total_N": _resultant(o, ("seat_back", "seat_back_pelvis")),
         "F_knee_bolster_r_N": _resultant(o, ("knee_r",)),
         "F_knee_bolster_l_N": _resultant(o, ("knee_l",)),
     }

@@ -283,7 +283,32 @@ INTRUSION = Spec(
     },
 )
 
-SPECS = {s.kind: s for s in (BODY, MUSCLES, PASSIVE, CONTACT, VEHICLE, PULSE, KNEE, INTRUSION)}
+RESTRAINTS = Spec(
+    "restraints",
+    {
+        "belt_damping": Block({"enabled": Flag(), "damping_ratio": Num("1", 0.0, 2.0)}),
+        "pretensioner": Block(
+            {
+                "enabled": Flag(),
+                "shoulder_pull_in_m": Num("m", 0.0, 0.3),
+                "lap_pull_in_m": Num("m", 0.0, 0.3),
+                "fire_after_impact_s": Num("s", 0.0, 1.0),
+                "duration_s": Num("s", 0.0, 0.2, lo_open=True),
+            }
+        ),
+        "load_limiter": Block(
+            {
+                "enabled": Flag(),
+                "shoulder_force_N": Num("N", 0.0, 1e5, lo_open=True),
+                "lap_limited": Flag(),
+                "lap_force_N": Num("N", 0.0, 1e5, lo_open=True),
+            }
+        ),
+        "pelvis_back_contact": Block({"enabled": Flag(), "point_xy_m": _pos_xy}),
+    },
+)
+
+SPECS = {s.kind: s for s in (BODY, MUSCLES, PASSIVE, CONTACT, VEHICLE, PULSE, KNEE, INTRUSION, RESTRAINTS)}
 
 DEFAULT_FILES = {
     "body": "body_winter1990.toml",
@@ -294,4 +319,5 @@ DEFAULT_FILES = {
     "pulse": "pulse_nhtsa2075.toml",
     "knee": "knee_bolster_rupp2008.toml",
     "intrusion": "intrusion_iihs1995.toml",
+    "restraints": "restraints_footwell.toml",
 }

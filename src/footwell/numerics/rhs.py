@@ -22,11 +22,11 @@ import numpy as np
 from footwell.model.assembly import REGIONS, SURFACES
 from footwell.model.layout import NMUS, NX, STATE_NAMES  # noqa: F401 (re-exported)
 from footwell.model.schema import MUSCLE_NAMES
-from footwell.numerics.compile import njit, njit_noalloc
+from footwell.numerics.compile import njit, njit_inline, njit_noalloc
 from footwell.numerics.linalg import cholesky_solve_inplace
 from footwell.numerics.contact_loads import contact_force_distal_of, contact_loads_grouped
 from footwell.physics.activation_dynamics import activation_interval, activation_now
-from footwell.physics.contact_laws import belt_tension
+from footwell.physics.contact_laws import belt_force, belt_tension, pretensioner_pull_in
 from footwell.physics.intrusion import NPOSE, intrusion_now, surface_poses
 from footwell.physics.muscle_hill_gerritsen1998 import ce_velocity, force_length, see_force, zero_length_taper
 from footwell.physics.passive_riener_edrich1999 import riener_edrich_moments
@@ -42,7 +42,10 @@ from footwell.physics.skeleton_gait2d import (
 from footwell.physics.vehicle_pulse import vehicle_motion
 
 
-#: numeric inputs of one simulation (activations, switches, belt rest lengths, vehicle motion)
+#: numeric inputs of one simulation (activations, switches, belt rest lengths, vehicle motion,
+#: and the restraint options of issue 13, all off unless their switch is on: belt damping
+#: coefficients (N s/m, lap and shoulder), pretensioner pull-in (m, lap and shoulder), firing
+#: time (s, simulation time) and duration (s), load-limiter plateaus (N, inf = none))
 Inputs = namedtuple(
     "Inputs",
     ["act", "muscles_on", "belts_on", "belt_rest", "pulse_t0", "pulse_dt", "pulse_a", "pulse_v", "pulse_d",
@@ -50,7 +53,10 @@ Inputs = namedtuple(
      "act_t", "act_a", "act_da", "act_a_before", "act_da_before",
      # toepan and floorpan intrusion table (physics/intrusion.py): knot times (n,), values and
      # rates (n, 6) of (d_x, d_y, theta) of the toepan and of the floorpan; empty (0 rows): off
-     "intr_t", "intr_p", "intr_v"],
+     "intr_t", "intr_p", "intr_v",
+     # restraint options (physics/contact_laws.py belt_force, pretensioner_pull_in)
+     "belt_damping_on", "belt_damping", "pretension_on", "pretension_pull_in", "pretension_t_fire", "pretension_duration",
+     "limiter_on", "belt_force_limit"],
 )
 
 # ----- output layout -----
@@ -75,6 +81,10 @@ _names += ["F_femur_r_N", "F_femur_l_N", "F_femur_muscle_r_N", "knee_gap_r_m", "
 # upward displacement relative to the car, and the counter-clockwise (toe-up) rotation about it
 _names += ["toepan_intrusion_rearward_m", "toepan_intrusion_upward_m", "toepan_rotation_deg",
            "floorpan_intrusion_rearward_m", "floorpan_intrusion_upward_m", "floorpan_rotation_deg"]
+# restraint options (issue 13): the belts' current rest lengths (shortened by a pretensioner), and
+# the signed distance of the pelvis point (restraints.pelvis_back_contact) from the seat-back
+# line, positive in the cabin, whether or not its contact is on
+_names += ["belt_rest_length_lap_m", "belt_rest_length_shoulder_m", "pelvis_back_gap_m"]
 OUTPUT_NAMES = tuple(_names)
 NOUT = len(OUTPUT_NAMES)
 OUT = {n: i for i, n in enumerate(OUTPUT_NAMES)}
@@ -94,6 +104,8 @@ _O_FEM = OUT["F_femur_r_N"]
 _O_KGAP = OUT["knee_gap_r_m"]
 _O_INTR = OUT["toepan_intrusion_rearward_m"]
 _S_KNEE = SURFACES.index("knee_bolster")
+_O_BREST = OUT["belt_rest_length_lap_m"]
+_O_PELVIS = OUT["pelvis_back_gap_m"]
 
 STATUS_OK = 0
 STATUS_SINGULAR = 1
@@ -170,6 +182,7 @@ def evaluate(t, x, m, inp, ws, dx, out):
 
     # ---- belts (on the HAT) ----
     if inp.belts_on:
+        options = inp.belt_damping_on or inp.pretension_on or inp.limiter_on
         for b in range(2):
             rest = inp.belt_rest[b]
             if rest <= 0.0:
@@ -179,7 +192,13 @@ def evaluate(t, x, m, inp, ws, dx, out):
             ay = m.belt_anchor[b, 1] - py
             length = math.sqrt(ax * ax + ay * ay)
             k = m.belt_ref_force[b] / (m.belt_strain_at_ref[b] * rest)
-            tension = belt_tension(length, rest, k)
+            if options:
+                tension, rest_now = belt_with_options(t, b, px, py, ax, ay, length, k, rest, origin, omega, ovel, vv, inp)
+            else:
+                tension = belt_tension(length, rest, k)
+                rest_now = rest
+            if want_out:
+                out[_O_BREST + b] = rest_now
             if tension > 0.0:
                 fx = tension * ax / length
                 fy = tension * ay / length
@@ -349,6 +368,10 @@ def evaluate(t, x, m, inp, ws, dx, out):
                 out[_O_INTR + 3 * k] = -dxk
                 out[_O_INTR + 3 * k + 1] = dyk
                 out[_O_INTR + 3 * k + 2] = math.degrees(thk)
+        # pelvis point's clearance from the seat back (surface 3, where it is now), positive in the cabin
+        j = 3
+        pxw, pyw = point_world_cs(0, m.pelvis_xy[0], m.pelvis_xy[1], cs, sn, origin)
+        out[_O_PELVIS] = (pxw - pose[j, 0]) * (-pose[j, 3]) + (pyw - pose[j, 1]) * pose[j, 2]
     return STATUS_OK
 
 
@@ -416,6 +439,33 @@ def femur_outputs(m, qdd, cs, sn, origin, omega, ovel, com, com_bias, seg_f, pos
     for k in range(NMUS):
         spanning += m.fem_spanning[k] * out[_O_MUS + k]
     out[_O_FEM + 2] = out[_O_FEM] + spanning
+
+
+@njit_inline
+def belt_with_options(t, b, px, py, ax, ay, length, k, rest, origin, omega, ovel, vv, inp):
+    """Tension (N) of belt b (0 lap, 1 shoulder) with the restraint options of ``inp``, and
+    its current rest length (m). (px, py) is the attachment on the HAT, (ax, ay) the vector
+    from it to the anchor (length ``length``), k the paper's stiffness (N/m), rest the belt's
+    rest length before any pretensioner (m). The pretensioner shortens the rest length by
+    its pull-in (physics.contact_laws.pretensioner_pull_in); the damping acts on the stretch
+    rate sdot = dL/dt - dL0/dt, dL/dt = a . (V - Pdot) / L with V the anchor's velocity (the
+    car's, vv along x) and Pdot the attachment's; the force law is contact_laws.belt_force."""
+    rest_now = rest
+    rest_rate = 0.0
+    if inp.pretension_on:
+        pull, pull_rate = pretensioner_pull_in(t, inp.pretension_t_fire, inp.pretension_duration, inp.pretension_pull_in[b])
+        rest_now = rest - pull
+        rest_rate = -pull_rate
+    stretch = length - rest_now
+    if stretch <= 0.0:
+        return 0.0, rest_now
+    rate = 0.0
+    if inp.belt_damping_on:
+        pvx = ovel[0, 0] - omega[0] * (py - origin[0, 1])
+        pvy = ovel[0, 1] + omega[0] * (px - origin[0, 0])
+        rate = (ax * (vv - pvx) - ay * pvy) / length - rest_rate
+    f = belt_force(stretch, rate, k, inp.belt_damping[b], inp.belt_force_limit[b], inp.belt_damping_on, inp.limiter_on)
+    return f, rest_now
 
 
 @njit
