@@ -268,3 +268,68 @@ def test_bad_restraint_factors_and_base_settings_are_refused(tmp_path, model):
     assert "restraints.load_limiter.shoulder_force_N = -" in msg and "out of range" in msg
     assert "base.restraints.pelvis_contact: unknown restraint option. Did you mean 'pelvis_back_contact'?" in msg
     assert all(p.line is not None for p in probs)
+
+
+INTRUSION_STUDY = """
+[study]
+name = "intr"
+
+[base]
+crashes = ["MN"]
+
+[base.intrusion]
+source = "analytic"
+floorpan = true
+duration_s = 0.05
+
+[factors.magnitude]
+target = "intrusion.toepan.rearward_m"
+values = [0.0, 0.1]
+
+[design]
+kind = "grid"
+"""
+
+
+def test_intrusion_is_a_base_setting_and_factors_vary_it_by_name(tmp_path, model):
+    from footwell.experiments.study import NOT_BRAKING, StudyBase, braking_inputs
+    from footwell.experiments.design import draw
+
+    sf = load_study(write(tmp_path, INTRUSION_STUDY), model)
+    assert sf.parameters == {"intrusion.toepan.enabled": True, "intrusion.floorpan.enabled": True,
+                             "intrusion.floorpan.with_toepan": True, "intrusion.toepan.duration_s": 0.05}
+    base = StudyBase.from_file(sf, model)
+    assert base.model.params["intrusion"]["toepan"]["enabled"] and base.intrusion is None
+    # intrusion acts in crashes only: every sample shares one braking optimum
+    assert "intrusion.toepan.rearward_m".startswith(NOT_BRAKING)
+    samples = draw(sf.design, sf.factors)
+    assert {json_key(braking_inputs(s)) for s in samples} == {json_key(({}, {}))}
+    # a file source is read once, for every sample's crashes
+    ev5 = Path(__file__).resolve().parents[2] / "examples" / "data" / "v09002.EV5"
+    text = INTRUSION_STUDY.replace('source = "analytic"\nfloorpan = true\nduration_s = 0.05',
+                                   f'source = "file"\nfile = "{ev5.as_posix()}"\nformat = "ev5"')
+    text = text.replace('target = "intrusion.toepan.rearward_m"\nvalues = [0.0, 0.1]', 'target = "braking.heel_gap_m"\nvalues = [0.05]')
+    sf2 = load_study(write(tmp_path, text, "f.toml"), model)
+    assert sf2.parameters == {} and sf2.intrusion["source"] == "file"
+    b2 = StudyBase.from_file(sf2, model)
+    assert b2.intrusion is not None and abs(float(b2.intrusion.rearward_m.max()) - 0.13) < 0.01
+
+
+def json_key(x):
+    import json
+
+    return json.dumps(x, sort_keys=True)
+
+
+def test_bad_intrusion_settings_name_the_study_key_and_line(tmp_path, model):
+    text = INTRUSION_STUDY.replace("duration_s = 0.05", "duration_s = 0.05\nrearward_m = 3.0\nunit = \"cm\"\nshape = \"cosine\"")
+    probs, msg = problems(tmp_path, text, model)
+    assert "base.intrusion.rearward_m: 3.0 is out of range; allowed: a number >= -0.3 and <= 0.6 m" in msg
+    assert "base.intrusion.unit: unit is used by source = \"file\" only" in msg
+    assert "base.intrusion.shape: 'cosine' is not allowed" in msg
+    lines = text.splitlines()
+    for p in probs:
+        assert p.line is not None and p.key.split(".")[-1] in lines[p.line - 1], (p.key, p.line)
+    probs, msg = problems(tmp_path, INTRUSION_STUDY.replace('source = "analytic"', 'source = "file"\nfile = "nowhere.ev5"'), model)
+    assert "base.intrusion.file: intrusion file" in msg and "not found" in msg
+    assert "base.intrusion.duration_s: duration_s is used by source = \"analytic\" only" in msg

@@ -50,7 +50,7 @@ PEAKS = ("F_RF_N", "F_AT_N", "F_AJ_N", "F_AJC_N")
 #: limits act only in crashes, the pulse file only defines the default pulse; the pelvis contact
 #: is a contact point, so braking is solved again for it)
 NOT_BRAKING = ("contact.belts.", "contact.penetration_limits.", "pulse.", "knee.femur_load_cell.", "restraints.belt_damping.",
-               "restraints.pretensioner.", "restraints.load_limiter.")
+               "restraints.pretensioner.", "restraints.load_limiter.", "intrusion.")
 #: femur load-cell peaks (crash phase) in every study row; flagged with the FMVSS 208 thresholds
 FEMUR_PEAKS = ("F_femur_r_N", "F_femur_l_N", "F_femur_muscle_r_N")
 STATUS_ORDER = ("success", "failed", "error")
@@ -75,12 +75,15 @@ class StudyBase:
     record_timing: bool = True
     #: the base occupant's keys (preset, or stature_m and mass_kg); empty: the paper's
     occupant: dict = field(default_factory=dict)
+    #: a measured toepan intrusion ([base.intrusion] source = "file"; physics/intrusion.py
+    #: MeasuredIntrusion) that every crash uses; None: the intrusion parameters' profiles, if on
+    intrusion: object = None
 
     @staticmethod
     def from_file(sf: StudyFile, model, record_timing: bool = True) -> "StudyBase":
         m = model.with_overrides(sf.parameters, where=f"{sf.path} [base.parameters]") if sf.parameters else model
         return StudyBase(m, dict(sf.pulse), dict(sf.timing), dict(sf.solver), dict(sf.braking), tuple(sf.crashes), dict(sf.custom),
-                         dict(sf.activation_groups), record_timing, dict(sf.occupant))
+                         dict(sf.activation_groups), record_timing, dict(sf.occupant), sf.measured_intrusion())
 
     def needs_braking(self) -> bool:
         return any(c in STANDARD_CRASHES or self.custom[c].posture == "braking_optimum" for c in self.crashes)
@@ -373,6 +376,8 @@ def _sample_rows(base: StudyBase, sample: Sample, braking: BrakingRecord | None,
             sc = Scenario(name=name, activations=_custom_activations(base, name, sample, braking), initial_state=x0, pulse=pulse,
                           impact_time_s=t_imp, end_time_s=t_end, solver=solver)
             sc = _custom_excitation(base, name, sample, model, sc)
+        if base.intrusion is not None:
+            sc = replace(sc, intrusion=base.intrusion)
         r = simulate(model, sc)
         cp = crash_peaks(r, pulse.crash_phase_duration_s, extra=FEMUR_PEAKS)
         summ = cp.as_summary(has_muscles=sc.activations is not None)
@@ -395,6 +400,9 @@ def _sample_rows(base: StudyBase, sample: Sample, braking: BrakingRecord | None,
         acts = sc.activations
         for m in MUSCLE_NAMES:
             row[f"crash_act_{m}"] = None if acts is None else float(acts.get(m, 0.0))
+        for k in ("toepan_intrusion_rearward_m", "toepan_rotation_deg"):
+            v = r.outputs.get(k)  # largest toepan intrusion in the crash (0 with the option off)
+            row[f"max_{k}"] = float(v[np.argmax(np.abs(v))]) if v is not None and v.size else None
         row["occupant_stature_m"] = float(model.params["body"]["body"]["height_m"])
         row["occupant_mass_kg"] = float(model.params["body"]["body"]["mass_kg"])
         row["crash_excitation"] = "constant" if sc.excitation is None else ("constant" if sc.excitation.is_constant else "history")
@@ -427,6 +435,7 @@ FIXED_COLUMNS = (
     + [("peak_F_foot_r_total_N", "float64"), ("max_trunk_forward_m", "float64"), ("finite_outputs", "bool")]
     + [("pulse_delta_v_km_per_h", "float64"), ("pulse_peak_g", "float64"), ("pulse_duration_s", "float64")]
     + [(f"crash_act_{m}", "float64") for m in MUSCLE_NAMES]
+    + [("max_toepan_intrusion_rearward_m", "float64"), ("max_toepan_rotation_deg", "float64")]
     + [("occupant_stature_m", "float64"), ("occupant_mass_kg", "float64")]
     + [("crash_excitation", "string"), ("crash_dynamics", "string")] + [(f"crash_final_excitation_{m}", "float64") for m in MUSCLE_NAMES]
     + [("braking_status", "string"), ("braking_message", "string"), ("braking_evaluations", "int64"), ("braking_forefoot_force_N", "float64"),

@@ -12,6 +12,12 @@
                              NAME = true | false or [base.restraints.NAME] tables (they become
                              the parameters restraints.NAME.KEY; factors vary them by that name,
                              e.g. target = "restraints.pretensioner.enabled", values = [false, true])
+    [base.intrusion]         (beyond the paper) toepan and floorpan intrusion, as in a scenario
+                             file's [intrusion]: source = "analytic" with rearward_m, upward_m,
+                             rotation_deg, onset_after_impact_s, duration_s, shape, floorpan
+                             (they become the parameters intrusion.toepan.KEY; factors vary them
+                             by that name), or source = "file" with file, format, channel, unit,
+                             sign, cfc (read once; every sample's crashes use it)
     [base.custom.NAME]       a crash with its own activations: posture ("braking_optimum" or
                              "design"), see_at_slack, and [base.custom.NAME.activations];
                              activations_from = "table" | "braking_optimum" (the MN levels);
@@ -91,6 +97,7 @@ _BASE_SPEC = Spec(
                               "end_after_pulse_s": Num("s", 0.0, 5.0, default=-1.0)}, cited=False, optional=True),
         "base.solver": SCENARIO_SPEC.blocks["solver"],
         "base.occupant": SCENARIO_SPEC.blocks["occupant"],
+        "base.intrusion": SCENARIO_SPEC.blocks["intrusion"],
         "base.braking": Block({"forefoot_force_N": Num("N", 0.0, 5000.0, lo_open=True, default=400.0),
                                "heel_gap_m": Num("m", 0.0, 0.5, default=0.05)}, cited=False, optional=True),
         "design": Block({"kind": Text(DESIGNS), "samples": Num("1", 1, 10**7, integer=True, default=-1),
@@ -142,6 +149,17 @@ class StudyFile:
     design: Design
     sha256: str
     text: str = field(repr=False, default="")
+    #: the [base.intrusion] keys that were given (see _base_intrusion); empty: none
+    intrusion: dict = field(default_factory=dict)
+
+    def measured_intrusion(self):
+        """The toepan intrusion read from [base.intrusion] source = "file", or None."""
+        if self.intrusion.get("source") != "file":
+            return None
+        from footwell.io.pulse_files import read_intrusion
+        from footwell.io.scenario_file import intrusion_options
+
+        return read_intrusion(self.intrusion["file"], **intrusion_options(self))
 
     @property
     def n_samples(self) -> int:
@@ -304,6 +322,7 @@ def load_study(path: Path | str, base_model=None) -> StudyFile:
         problems.append(Problem(where, f"{name} is set in [base.parameters] and in [base.restraints]; set it in one place",
                                 key=f"base.parameters.{name}", line=lines.get(f"base.parameters.{name}") or lines.get("base.parameters")))
     params.update(restraints)
+    intrusion = _base_intrusion(clean.get("base", {}).get("intrusion"), params, path, lines, problems)
     base_model = model
     if params and not problems:
         try:
@@ -371,7 +390,25 @@ def load_study(path: Path | str, base_model=None) -> StudyFile:
         raise FootwellInputError(problems)
     sc = clean["study"]
     return StudyFile(path, sc["name"], sc.get("description", ""), tuple(crashes), custom, groups, pulse, timing, solver, braking, params, factors, occupant,
-                     Design(kind, None if n == -1 else int(n), seed), hashlib.sha256(text.encode("utf-8")).hexdigest(), text)
+                     Design(kind, None if n == -1 else int(n), seed), hashlib.sha256(text.encode("utf-8")).hexdigest(), text, intrusion)
+
+
+def _base_intrusion(tab: dict | None, params: dict, path: Path, lines: dict, problems: list) -> dict:
+    """[base.intrusion], checked as a scenario file's [intrusion] (io/scenario_file.py): an
+    analytic profile's keys go into ``params``; a file source is kept (its path absolute) for
+    :meth:`StudyFile.measured_intrusion`. Problems name the study file's keys and lines."""
+    from footwell.io.scenario_file import _intrusion
+
+    if not tab:
+        return {}
+    pre = "base."
+    sub_lines = {k[len(pre):]: v for k, v in lines.items() if k.startswith(pre + "intrusion")}
+    mine: list[Problem] = []
+    out = _intrusion(tab, params, path, sub_lines, mine)
+    for p in mine:
+        key = pre + p.key if p.key and p.key.startswith("intrusion") else p.key
+        problems.append(Problem(p.where, p.message.replace("[intrusion]", "[base.intrusion]"), key=key, line=p.line))
+    return out
 
 
 @dataclass
