@@ -217,3 +217,194 @@ def test_restraint_options_conserve_or_dissipate_energy(model, case):
     else:
         assert np.all(np.diff(E) <= 1e-6 * scale)  # never rises
         assert E[0] - E[-1] > 0.1 * kinetic[0]
+
+
+# ---- toepan and floorpan intrusion (issue 13): a prescribed motion does work on the body ----
+
+
+def intrusion_contact_terms(A, inp, t, X):
+    """At the sampled times t (n,) and states X (n, 24), with the surfaces' poses of the model
+    (physics.intrusion.surface_poses; the car at rest): the elastic energy stored in the contacts,
+    measured from the moving surfaces, E_c (n,); the power of every contact force on the body,
+    F_i (normal and friction), on the velocity of the surface's material point where it acts,
+    V(P_i) = V_O + W z x (P_i - O), per surface, P_s (n, n_surfaces); and the power of the
+    non-elastic part of the forces (damping and friction) on the body point's velocity relative to
+    that material point, P_d (n,), <= 0. With e_i the elastic force and v_i = P_dot_i - V(P_i),
+    the rate of penetration is -n . v_i for a rigid motion, so dE/dt = sum F_i . V(P_i) +
+    sum (F_i - e_i n) . v_i for E = kinetic + gravity + joint potential + E_c. Written out here
+    from the laws' equations (docs/model.md sections 5 and 9.5), vectorised over the samples."""
+    from footwell.model.assembly import SURFACES
+    from footwell.physics.intrusion import NPOSE, surface_poses
+
+    n = t.size
+    theta = np.empty((n, 7))
+    omega = np.empty((n, 7))
+    origin = np.empty((n, 7, 2))
+    ovel = np.empty((n, 7, 2))
+    pose = np.empty((n, len(SURFACES), NPOSE))
+    for k in range(n):
+        theta[k], omega[k], origin[k], ovel[k] = frames(X[k, :9], X[k, 9:18], A.joint_offset)
+        surface_poses(t[k], A, inp, 0.0, 0.0, pose[k])
+    a, b, c, d, e, v_reg = A.foot_law
+    energy = np.zeros(n)
+    p_surf = np.zeros((n, len(SURFACES)))
+    p_diss = np.zeros(n)
+    for i in range(A.cp_seg.shape[0]):
+        s = A.cp_seg[i]
+        cs, sn = np.cos(theta[:, s]), np.sin(theta[:, s])
+        lx = cs * A.cp_xy[i, 0] - sn * A.cp_xy[i, 1]
+        ly = sn * A.cp_xy[i, 0] + cs * A.cp_xy[i, 1]
+        px, py = origin[:, s, 0] + lx, origin[:, s, 1] + ly
+        vpx, vpy = ovel[:, s, 0] - omega[:, s] * ly, ovel[:, s, 1] + omega[:, s] * lx
+        for j in range(A.cp_surf_lo[i], A.cp_surf_hi[i]):
+            sx, sy, ux, uy, ox, oy, vox, voy, w = pose[:, j].T
+            nx, ny = -uy, ux
+            along = (px - sx) * ux + (py - sy) * uy
+            dist = (px - sx) * nx + (py - sy) * ny
+            inside = (along >= 0.0) & (along <= A.surf_frame[j, 2]) & (dist < 0.0)
+            p = np.where(inside, -dist, 0.0)
+            vx, vy = vox - w * (py - oy), voy + w * (px - ox)  # the surface's material point at P
+            rx, ry = vpx - vx, vpy - vy  # the body point relative to it
+            p_dot = -(rx * nx + ry * ny)
+            if A.cp_law[i] == LAW_FOOT:
+                energy += a * p ** (b + 1) / (b + 1)
+                elastic = a * p**b
+                fn = elastic + c * p**d * p_dot * (p_dot * p_dot + v_reg * v_reg) ** (0.5 * (e - 1.0))
+            else:
+                energy += 0.5 * A.cp_k[i] * p * p
+                elastic = A.cp_k[i] * p
+                fn = elastic + A.cp_c[i] * p_dot
+            fn = np.where(inside, np.maximum(fn, 0.0), 0.0)
+            slip = rx * ux + ry * uy
+            ft = -A.mu * fn * slip / np.sqrt(slip * slip + A.v_friction**2)
+            fx, fy = fn * nx + ft * ux, fn * ny + ft * uy
+            p_surf[:, j] += fx * vx + fy * vy
+            p_diss += (fx - elastic * nx) * rx + (fy - elastic * ny) * ry
+    return energy, p_surf, p_diss
+
+
+def simpson_cumulative(h, p):
+    """The integral of the samples p (uniform spacing h) from the first sample to every even-numbered
+    one (composite Simpson rule; odd-numbered entries are left 0 and not used)."""
+    out = np.zeros(p.size)
+    out[2::2] = np.cumsum(h / 3.0 * (p[0:-2:2] + 4.0 * p[1:-1:2] + p[2::2]))
+    return out
+
+
+#: the intrusion starts 50 ms into the run (the body has dropped onto seat, floor and toepan) and
+#: the car stands still: a pulse of zero acceleration puts the impact, from which the intrusion
+#: table is timed (Scenario.intrusion_table), at t = 0.05 s without moving anything else
+INTRUSION_IMPACT_S = 0.05
+INTRUSION_RIGID = {  # toepan 0.10 m rearward and 4 deg toe-up over 50 ms, the floorpan with it (one rigid body)
+    "intrusion.toepan.enabled": True, "intrusion.toepan.rearward_m": 0.10, "intrusion.toepan.rotation_deg": 4.0,
+    "intrusion.toepan.onset_after_impact_s": 0.0, "intrusion.toepan.duration_s": 0.05,
+    "intrusion.floorpan.enabled": True, "intrusion.floorpan.with_toepan": True}
+INTRUSION_ENERGY = {
+    # name: (overrides, dissipation on?, end time (s), sample spacing (s))
+    "toepan_and_floorpan_rigid": (INTRUSION_RIGID, False, 0.3, 1e-5),
+    # each surface its own profile: translation in x and y, rotation about a pivot along it, C2
+    # and C1; the floorpan rises (and tilts toe-up) into the heels first, then the toepan moves
+    "separate_profiles": ({"intrusion.toepan.enabled": True, "intrusion.toepan.rearward_m": 0.06, "intrusion.toepan.upward_m": 0.02,
+                           "intrusion.toepan.rotation_deg": 6.0, "intrusion.toepan.pivot_along_m": 0.1,
+                           "intrusion.toepan.onset_after_impact_s": 0.03, "intrusion.toepan.duration_s": 0.04,
+                           "intrusion.floorpan.enabled": True, "intrusion.floorpan.with_toepan": False,
+                           "intrusion.floorpan.rearward_m": 0.03, "intrusion.floorpan.upward_m": 0.05, "intrusion.floorpan.rotation_deg": 3.0,
+                           "intrusion.floorpan.pivot_along_m": 0.3, "intrusion.floorpan.onset_after_impact_s": 0.0,
+                           "intrusion.floorpan.duration_s": 0.05, "intrusion.floorpan.shape": "smoothstep_c1"}, False, 0.3, 1e-5),
+    # the paper's foot damping and friction on: the model's relative velocity in them is checked too
+    "rigid_with_damping_and_friction": (INTRUSION_RIGID, True, 0.15, 5e-6),
+}
+
+
+@pytest.mark.parametrize("case", list(INTRUSION_ENERGY))
+def test_work_energy_balance_with_a_moving_toepan_and_floorpan(model, case):
+    """Intrusion on: the surfaces' prescribed motion does work on the body, so the mechanical
+    energy E (kinetic, gravity, joint and contact potentials, the contacts' measured from the
+    moving surfaces) is not conserved, but E(t) - E(0) = integral of sum_i F_i . V(P_i) dt (plus,
+    with damping and friction on, the integral of their power relative to the surface, <= 0), F_i
+    the contact force on the body at its point P_i and V(P_i) the velocity of the surface's
+    material point there, from the model's surface pose (origin velocity + W z x (P - O)).
+
+    Tolerance: the largest |E(t) - E(0) - W(t)| over the run, relative to the largest work, is below
+    1e-6 without dissipation (the bar of the conservation tests above; measured 1.1e-8 and
+    3.0e-8: the integrator's and the quadrature's error together, 8.7e-9 in the rigid case at rtol
+    1e-12 and 1.5e-9 with half the sample spacing too) and 1e-5 with it (measured 1.6e-6, the
+    quadrature's: the same at rtol 1e-12, 7.3e-6 with twice the spacing; Simpson's rule on a power
+    that is not smooth where a point touches a surface, and that varies fast through the 1 mm/s
+    regularisations of friction and foot damping). Checked by
+    hand on copies of the source with one sign flipped: the surfaces' angular velocity, or their
+    translational velocity, in the pose (physics/intrusion.py) leaves residuals of 0.3 to 3 in
+    every case; the surface velocity, or its angular velocity, in the contact sums' relative
+    velocity (numerics/contact_loads.py; seen only by damping and friction) 0.24 and 0.86 in
+    the dissipative case (docs/model.md section 9.5)."""
+    overrides, dissipative, t_end, h = INTRUSION_ENERGY[case]
+    m = model.with_overrides(overrides)
+    A = conservative_arrays(m.arrays)
+    if dissipative:  # the foot law's damping and the friction back on (the seat's damping stays off:
+        # its force jumps to c pdot at touch, which Simpson's rule integrates poorly)
+        A = with_derived_contacts(A, mu=m.arrays.mu, foot_law=m.arrays.foot_law.copy())
+    x0 = design_state(m)
+    x0[1] += 0.03  # dropped onto the seat, feet onto the floor and toepan
+    from footwell.physics.vehicle_pulse import Pulse
+
+    still = Pulse(0.01, np.zeros(2))
+    inp = make_inputs(m, Scenario(activations=None, initial_state=x0, pulse=still, impact_time_s=INTRUSION_IMPACT_S, belts=False), x0)
+    assert inp.intr_t.size > 0 and not inp.belts_on
+    n = int(round(t_end / h))
+    t_out = t_end * np.arange(n + 1) / n
+    x_out = np.zeros((n + 1, 24))
+    res = dopri5(0.0, x0, t_end, t_out, A, inp, 1e-11, np.full(24, 1e-13), 0.0, 1e-3, 10**8, np.full(24, 1e6), x_out)
+    assert res[0] == SUCCESS and res[1] == n + 1
+    contact, p_surf, p_diss = intrusion_contact_terms(A, inp, t_out, x_out)
+    kinetic = np.array([mechanical_energy(x[:9], x[9:18], A.joint_offset, A.seg_mass, A.seg_inertia, A.seg_com, 0.0) for x in x_out])
+    gravity = np.array([mechanical_energy(x[:9], np.zeros(9), A.joint_offset, A.seg_mass, A.seg_inertia, A.seg_com, A.gravity) for x in x_out])
+    E = kinetic + gravity + np.array([joint_potential(A, x[:9]) for x in x_out]) + contact
+    moving = (t_out >= inp.intr_t[0]) & (t_out <= inp.intr_t[-1])
+    assert np.all(p_surf[~moving] == 0.0) and np.all(p_surf[:, 2:] == 0.0)  # only the moving surfaces work
+    W_surf = simpson_cumulative(h, p_surf.sum(axis=1))
+    W_diss = simpson_cumulative(h, p_diss)
+    scale = max(np.abs(W_surf).max(), np.abs(W_diss).max())
+    residual = np.max(np.abs(E - E[0] - W_surf - W_diss)[::2]) / scale
+    work = [simpson_cumulative(h, p_surf[:, j])[-1] for j in (0, 1)]
+    print(f"\n{case}: work of the toepan {work[0]:.2f} J, of the floorpan {work[1]:.2f} J, dissipated {-W_diss[-1]:.2f} J, "
+          f"max kinetic {kinetic.max():.2f} J, E(end) - E(0) = {E[-1] - E[0]:.4f} J, relative residual {residual:.2e}")
+    assert work[0] > 50.0  # the toepan pushed the feet: work done on the body
+    if case == "separate_profiles":
+        assert work[1] > 20.0  # and the floorpan the heels
+    if dissipative:
+        assert np.all(p_diss <= 1e-9 * np.abs(p_diss).max()) and W_diss[-1] < -50.0
+        assert residual < 1e-5
+    else:
+        assert np.all(p_diss == 0.0)
+        assert residual < 1e-6
+
+
+def test_energy_is_conserved_with_intrusion_enabled_but_zero(model):
+    """Intrusion switched on for both surfaces with zero magnitudes: the table is there (the
+    surfaces' poses come from it) but nothing moves, and the energy is conserved as in
+    test_energy_is_conserved_over_one_second's elastic case, to 1e-6 of the kinetic energy."""
+    zero = {"intrusion.toepan.enabled": True, "intrusion.floorpan.enabled": True, "intrusion.floorpan.with_toepan": False,
+            "intrusion.toepan.onset_after_impact_s": 0.0, "intrusion.floorpan.onset_after_impact_s": 0.0}
+    for name in ("toepan", "floorpan"):
+        zero.update({f"intrusion.{name}.rearward_m": 0.0, f"intrusion.{name}.upward_m": 0.0, f"intrusion.{name}.rotation_deg": 0.0})
+    m = model.with_overrides(zero)
+    A = conservative_arrays(m.arrays)
+    x0 = design_state(m)
+    x0[1] += 0.03
+    from footwell.physics.vehicle_pulse import Pulse
+
+    inp = make_inputs(m, Scenario(activations=None, initial_state=x0, pulse=Pulse(0.01, np.zeros(2)), impact_time_s=0.02, belts=False), x0)
+    assert inp.intr_t.size > 2 and np.all(inp.intr_p == 0.0) and np.all(inp.intr_v == 0.0)
+    t_out = np.linspace(0.0, 1.0, 2001)
+    x_out = np.zeros((2001, 24))
+    res = dopri5(0.0, x0, 1.0, t_out, A, inp, 1e-11, np.full(24, 1e-13), 0.0, 1e-3, 10**8, np.full(24, 1e6), x_out)
+    assert res[0] == SUCCESS and res[1] == 2001
+    contact, p_surf, p_diss = intrusion_contact_terms(A, inp, t_out, x_out)
+    assert np.all(p_surf == 0.0) and np.all(p_diss == 0.0)
+    np.testing.assert_allclose(contact, [contact_potential(A, x) for x in x_out], rtol=1e-12, atol=1e-12)
+    E = np.array([total_energy(A, x) for x in x_out])
+    kinetic = np.array([total_energy(A, x) - potential_energy(A, x) for x in x_out])
+    drift = np.max(np.abs(E - E[0])) / max(kinetic.max(), 1.0)
+    print(f"\nzero intrusion: max kinetic {kinetic.max():.2f} J, relative energy drift {drift:.2e}")
+    assert kinetic.max() > 1.0 and contact.max() > 1.0
+    assert drift < 1e-6
