@@ -38,7 +38,7 @@ after the last it stays where the table ends, at rest. Two sources:
   zero before t_on and M after t_on + T. Tabulated at the onset, the end and a grid of
   ``INTRUSION_GRID_S`` between, with the exact values and derivatives at every knot; the
   Hermite interpolant is off the polynomial by at most h^4 max|f''''| / 384 (the C2 ramp's
-  f'''' = 360 M / T^4: 4e-12 m for M = 0.2 m, T = 0.05 s).
+  f'''' = 360 M / T^4: 4.8e-11 m for M = 0.2 m, T = 0.05 s).
 * a test file's displacement channel (io/pulse_files.py: :func:`~footwell.io.pulse_files.read_intrusion`):
   the samples from the impact on, relative to the value at the impact, through a cubic spline
   (scipy's CubicSpline, first derivative zero at the impact, not-a-knot at the end), whose
