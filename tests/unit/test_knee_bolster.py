@@ -11,6 +11,7 @@ from footwell.errors import FootwellInputError
 from footwell.experiments.injury import assess, exceedance_durations_ms, femur_force_duration, force_duration_limit
 from footwell.model.assembly import LAW_KNEE, REGIONS, SURFACES, femur_distal_part, with_derived_contacts
 from footwell.physics.contact_laws import knee_bolster_hunt_crossley
+from footwell.physics.intrusion import NPOSE, surface_poses
 from footwell.model.schema import MUSCLE_NAMES
 from footwell.numerics.contact_loads import contact_loads_per_point
 from footwell.numerics.rhs import OUT, derivative, outputs_along
@@ -191,7 +192,7 @@ def com_accelerations(A, x, qdd, h=2e-5):
     return [(4.0 * second(leg, 0.5 * h) - second(leg, h)) / 3.0 for leg in range(2)]
 
 
-def distal_seat_force(A, x, leg):
+def distal_seat_force(A, x, leg, inp):
     """The contact force on the seat-pan points of the thigh distal of the cut, by the reference
     per-point loop on a copy of the arrays holding only those points."""
     t = 1 + 3 * leg
@@ -201,7 +202,9 @@ def distal_seat_force(A, x, leg):
     cs, sn = np.cos(theta), np.sin(theta)
     seg_f = np.zeros((7, 2))
     seg_mo = np.zeros(7)
-    contact_loads_per_point(sub, cs, sn, origin, omega, ovel, 0.0, 0.0, seg_f, seg_mo, np.zeros(1), False, 0)
+    pose = np.empty((A.surfaces.shape[0], NPOSE))
+    surface_poses(0.0, A, inp, 0.0, 0.0, pose)  # no pulse (vehicle at rest), no intrusion
+    contact_loads_per_point(sub, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, np.zeros(1), False, 0)
     return seg_f[t], int(keep.sum())
 
 
@@ -223,7 +226,7 @@ def test_femur_force_is_newtons_law_on_the_distal_part(on, case):
         t, k, f = 1 + 3 * leg, 2 + 3 * leg, 3 + 3 * leg
         feet = [REGIONS.index(f"rearfoot_{side}"), REGIONS.index(f"forefoot_{side}")]
         ext = sum(np.array([out[OUT[f"{REGIONS[r]}_Fx_N"]], out[OUT[f"{REGIONS[r]}_Fy_N"]]]) for r in feet + [K_R + leg])
-        seat, n_distal = distal_seat_force(A, x, leg)
+        seat, n_distal = distal_seat_force(A, x, leg, inp)
         ext = ext + seat + (A.seg_mass[k] + A.seg_mass[f] + A.fem_distal_mass) * g
         ma = A.seg_mass[k] * acc[leg][0] + A.seg_mass[f] * acc[leg][1] + A.fem_distal_mass * acc[leg][2]
         d = origin[k] - origin[t]

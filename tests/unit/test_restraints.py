@@ -13,6 +13,7 @@ from footwell.model.assembly import LAW_LINEAR, REGIONS
 from footwell.numerics.contact_loads import contact_loads_grouped, contact_loads_per_point
 from footwell.numerics.rhs import NOUT, OUT, derivative, outputs_along
 from footwell.physics.contact_laws import belt_force, belt_tension, pretensioner_pull_in
+from footwell.physics.intrusion import NPOSE, surface_poses
 from footwell.physics.skeleton_gait2d import frames, point_world
 from footwell.simulation import Scenario, belt_rest_lengths, belt_stiffness, design_state, make_inputs
 
@@ -225,10 +226,12 @@ def test_pelvis_contact_loads_and_gap(model, rng):
     nrm = np.array([-u[1], u[0]])
     inp = make_inputs(m, Scenario(), design_state(m))
     r = REGIONS.index("seat_back_pelvis")
+    pose = np.empty((A.surfaces.shape[0], NPOSE))
+    surface_poses(0.0, A, inp, 0.0, 0.0, pose)  # the car at rest, no intrusion
     loaded = 0
     for x in pelvis_states(m, rng, 80):
-        f_ref, mo_ref, reg_ref, pen_ref = loads(contact_loads_per_point, A, x, 0.0, 0.0)
-        f_grp, mo_grp, reg_grp, pen_grp = loads(contact_loads_grouped, A, x, 0.0, 0.0)
+        f_ref, mo_ref, reg_ref, pen_ref = loads(contact_loads_per_point, A, x, pose)
+        f_grp, mo_grp, reg_grp, pen_grp = loads(contact_loads_grouped, A, x, pose)
         np.testing.assert_allclose(f_grp, f_ref, rtol=0, atol=1e-9 * (1 + np.abs(f_ref).max()))
         np.testing.assert_allclose(reg_grp, reg_ref, rtol=0, atol=1e-9 * (1 + np.abs(f_ref).max()))
         theta, omega, origin, _ = frames(x[:9], x[9:18], A.joint_offset)
