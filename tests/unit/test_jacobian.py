@@ -206,15 +206,9 @@ def test_braking_optimum_end_state(model, braking, rng):
         compare(A, inp, t, x, "braking optimum")
 
 
-@pytest.mark.parametrize("muscles", ["MN", "NM", "random"])
-def test_crash_states(model, crash, rng, muscles):
-    """States of the MN crash (or NM: muscles off) during the pulse, perturbed; belts on."""
-    A = model.arrays
-    sc, res = crash["MN" if muscles == "random" else muscles]
-    if muscles == "random":
-        sc = replace(sc, activations=random_activations(rng))
-    inp = make_inputs(model, sc, sc.initial_state)
-    during = np.flatnonzero((res.t > 0.07) & (res.t < 0.16))
+def perturbed_samples(res, during):
+    """(t_of, make) for random_acceptable: a random sample of ``res`` among the indices ``during``,
+    and its state perturbed (angles 1e-3 rad or m, velocities 0.05, CE lengths 0.005)."""
     picked = {}
 
     def t_of(r):
@@ -227,6 +221,20 @@ def test_crash_states(model, crash, rng, muscles):
         x[9:18] += r.normal(0.0, 0.05, 9)
         x[18:] += r.normal(0.0, 0.005, 6)
         return x
+
+    return t_of, make
+
+
+@pytest.mark.parametrize("muscles", ["MN", "NM", "random"])
+def test_crash_states(model, crash, rng, muscles):
+    """States of the MN crash (or NM: muscles off) during the pulse, perturbed; belts on."""
+    A = model.arrays
+    sc, res = crash["MN" if muscles == "random" else muscles]
+    if muscles == "random":
+        sc = replace(sc, activations=random_activations(rng))
+    inp = make_inputs(model, sc, sc.initial_state)
+    during = np.flatnonzero((res.t > 0.07) & (res.t < 0.16))
+    t_of, make = perturbed_samples(res, during)
 
     loaded_foot = False
     belt = False
@@ -475,18 +483,7 @@ def test_crash_states_with_restraint_options(model, braking, rng, case):
     assert res.success, res.message
     inp = make_inputs(m, sc, sc.initial_state)
     during = np.flatnonzero((res.t > t0) & (res.t < t1))
-    picked = {}
-
-    def t_of(r):
-        picked["k"] = int(r.choice(during))
-        return float(res.t[picked["k"]])
-
-    def make(r):
-        x = res.x[picked["k"]].copy()
-        x[:9] += r.normal(0.0, 1e-3, 9)
-        x[9:18] += r.normal(0.0, 0.05, 9)
-        x[18:] += r.normal(0.0, 0.005, 6)
-        return x
+    t_of, make = perturbed_samples(res, during)
 
     seen = False
     for t, x in random_acceptable(A, inp, t_of, make, rng, 6, max_tries=400):
@@ -553,18 +550,7 @@ def test_crash_states_with_a_moving_rotating_toepan_and_floorpan(model, braking,
     assert res.success
     inp = make_inputs(mi, sc, sc.initial_state)
     during = np.flatnonzero((res.t > 0.08) & (res.t < 0.135))
-    picked = {}
-
-    def t_of(r):
-        picked["k"] = int(r.choice(during))
-        return float(res.t[picked["k"]])
-
-    def make(r):
-        x = res.x[picked["k"]].copy()
-        x[:9] += r.normal(0.0, 1e-3, 9)
-        x[9:18] += r.normal(0.0, 0.05, 9)
-        x[18:] += r.normal(0.0, 0.005, 6)
-        return x
+    t_of, make = perturbed_samples(res, during)
 
     on_moving = 0
     for t, x in random_acceptable(A, inp, t_of, make, rng, 5):

@@ -632,17 +632,23 @@ def pulse_from_channel(raw: RawChannel, cfc: float | str | None = "auto", sign: 
     return pulse
 
 
+def _file_format(path: Path, fmt: str | None) -> str:
+    """The format: ``fmt`` checked, or by extension when None (.ev5, .mme or a folder: ISO-MME, else CSV)."""
+    if fmt is None:
+        ext = path.suffix.lower()
+        fmt = "ev5" if ext == ".ev5" else "isomme" if ext == ".mme" or path.is_dir() else "csv"
+    if fmt not in FORMATS:
+        raise _err(path, f"format {fmt!r} not allowed; allowed: {', '.join(FORMATS)}", key="format")
+    return fmt
+
+
 def read_pulse(path: Path | str, fmt: str | None = None, *, channel: str | None = None, curve: int | None = None, vehicle: int = 1,
                time_unit: str = "s", accel_unit: str = "g", cfc: float | str | None = "auto", sign: str | None = None,
                bias_window_s: tuple[float, float] | None = None) -> Pulse:
     """Read a pulse file of any supported format (by extension when ``fmt`` is None); ``cfc`` and
     ``sign`` as in :func:`pulse_from_channel`."""
     path = Path(path)
-    if fmt is None:
-        ext = path.suffix.lower()
-        fmt = "ev5" if ext == ".ev5" else "isomme" if ext == ".mme" or path.is_dir() else "csv"
-    if fmt not in FORMATS:
-        raise _err(path, f"format {fmt!r} not allowed; allowed: {', '.join(FORMATS)}", key="format")
+    fmt = _file_format(path, fmt)
     if fmt == "ev5":
         raw = read_ev5(path, curve=curve, vehicle=vehicle)
     elif fmt == "isomme":
@@ -744,11 +750,7 @@ def read_intrusion(path: Path | str, fmt: str | None = None, *, channel: str | N
     and displacement; ``time_unit``, ``unit`` and, by name or index, ``channel`` for the value
     column). ``sign``, ``cfc`` and ``floorpan`` as in :func:`intrusion_from_channel`."""
     path = Path(path)
-    if fmt is None:
-        ext = path.suffix.lower()
-        fmt = "ev5" if ext == ".ev5" else "isomme" if ext == ".mme" or path.is_dir() else "csv"
-    if fmt not in FORMATS:
-        raise _err(path, f"format {fmt!r} not allowed; allowed: {', '.join(FORMATS)}", key="format")
+    fmt = _file_format(path, fmt)
     if fmt == "ev5":
         raw = read_ev5(path, curve=curve, vehicle=vehicle, quantity="length")
     elif fmt == "isomme":
