@@ -45,6 +45,9 @@ ModelArrays = namedtuple(
         # (cp_k, cp_c: the linear law's k and c; the knee law's k and lam)
         "cp_seg", "cp_xy", "cp_law", "cp_region", "cp_surf_lo", "cp_surf_hi", "cp_k", "cp_c", "cp_groups",
         "foot_law", "surfaces", "surf_frame", "mu", "v_friction",
+        # concave corners between surfaces (surface_corners): rows [a, b], a's end is b's start;
+        # none unless contact.corner_contact.enabled
+        "corners",
         # belts (0 lap, 1 shoulder)
         "belt_anchor", "belt_attach", "belt_strain_at_ref", "belt_ref_force",
         # femur load cell (knee file): the cut's local y on the thigh, the mass distal of it on the
@@ -207,12 +210,39 @@ def surface_frames(surfaces: np.ndarray) -> np.ndarray:
     return np.column_stack([d / length[:, None], length])
 
 
+#: how close (m) one surface's end and another's start must be to form a corner, at rest and,
+#: at every evaluation, where the surfaces are then (numerics/contact_loads.py)
+CORNER_TOL_M = 1e-9
+
+
+def surface_corners(surfaces: np.ndarray) -> np.ndarray:
+    """The concave corners (seen from the cabin) where one surface ends and another starts:
+    (n, 2) int rows [a, b], surface a's end within CORNER_TOL_M of surface b's start in the
+    vehicle frame at rest, and b turning left of a (cross(u_a, u_b) > 0: the cabin, on the left
+    of each, sees an interior angle below 180 deg). A contact point that may touch both
+    (cp_surf_lo <= a, b < cp_surf_hi) and lies behind both lines beyond a's end and before b's
+    start is in contact with the corner point (numerics/contact_loads.py, docs/model.md
+    section 4). The vehicle file's surfaces have one: floorpan (1) -> toepan (0)."""
+    frame = surface_frames(surfaces)
+    rows = []
+    for a in range(surfaces.shape[0]):
+        for b in range(surfaces.shape[0]):
+            if a == b:
+                continue
+            gap = math.hypot(surfaces[a, 2] - surfaces[b, 0], surfaces[a, 3] - surfaces[b, 1])
+            turn = frame[a, 0] * frame[b, 1] - frame[a, 1] * frame[b, 0]
+            if gap <= CORNER_TOL_M and turn > 0.0:
+                rows.append([a, b])
+    return np.array(rows, dtype=np.int64).reshape(-1, 2)
+
+
 def with_derived_contacts(A: ModelArrays, **changes) -> ModelArrays:
     """``A`` with ``changes`` (contact points or surfaces) and its derived fields, the contact
-    groups and the surface frames, computed again to match them."""
+    groups, the surface frames and (when the corner contact is on, i.e. ``A`` has corners) the
+    corners, computed again to match them."""
     A = A._replace(**changes)
     return A._replace(cp_groups=contact_groups(A.cp_seg, A.cp_law, A.cp_surf_lo, A.cp_surf_hi, A.cp_region),
-                      surf_frame=surface_frames(A.surfaces))
+                      surf_frame=surface_frames(A.surfaces), corners=surface_corners(A.surfaces) if A.corners.shape[0] else A.corners)
 
 
 def assemble(model) -> ModelArrays:
@@ -325,6 +355,7 @@ def assemble(model) -> ModelArrays:
         foot_law=np.array([fc["a_N_per_m_b"], fc["b"], fc["c_N"], fc["d"], fc["e"], c["foot_contact_regularisation"]["velocity_m_per_s"]]),
         surfaces=surfaces,
         surf_frame=surface_frames(surfaces),
+        corners=surface_corners(surfaces) if c["corner_contact"]["enabled"] else np.zeros((0, 2), dtype=np.int64),
         mu=float(c["friction"]["coefficient"]),
         v_friction=float(c["friction_smoothing"]["velocity_m_per_s"]),
         belt_anchor=np.array([v["belt_anchors"]["lap_xy_m"], v["belt_anchors"]["shoulder_xy_m"]], dtype=np.float64),

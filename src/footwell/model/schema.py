@@ -147,6 +147,9 @@ CONTACT_BLOCKS = (
         "seat_back_contact_points": Block({"lumbar_xy_m": _pos_xy, "thoracic_xy_m": _pos_xy}),
         "friction": Block({"coefficient": Num("1", 0.0, 5.0)}),
         "friction_smoothing": Block({"velocity_m_per_s": Num("m/s", 0.0, 10.0, lo_open=True)}),
+        # an option beyond the paper (off by default): contact with the point of a concave corner
+        # where one surface ends and the next starts (model.assembly.surface_corners)
+        "corner_contact": Block({"enabled": Flag()}),
         "belts.lap": _belt,
         "belts.shoulder": _belt,
     },

@@ -16,6 +16,20 @@ law for the knees when that option is on) and by smooth Coulomb friction
 (laws in :mod:`footwell.physics.contact_laws`). The loads are added to each segment's total
 force ``seg_f`` (N) and its moment about the world origin ``seg_mo`` (N m).
 
+Corners (an addition beyond the paper, docs/model.md section 4): where surface a ends at surface
+b's start C and the corner is concave from the cabin (``m.corners``, model.assembly.surface_corners;
+the floorpan's front end at the toepan's lower end), a point that may touch both and lies behind
+both lines, beyond a's end (along_a > L_a) and before b's start (along_b < 0), i.e. in the wedge
+between a's end normal and b's start normal, is in contact with the point C itself
+(:func:`corner_point`): penetration d = |P - C|, normal n = (C - P) / d (on the body), tangent
+u = (n_y, -n_x) (the segments' u at the wedge's edges), rates from the velocity relative to
+surface b's velocity field at P (as for b's segment; since P - C is along n, the normal rate is
+that relative to C's own velocity), the point's own law and friction along u. On the wedge's
+edges this is the adjacent segment's contact, so the force is continuous. Only while the two
+ends are within CORNER_TOL_M of each other and the corner is concave where the surfaces are
+now (with the intrusion option they may move apart: then there is no corner, the gap between
+them is the model's). No point reaches a corner wedge in the paper's reproduction.
+
 Two versions compute the same sums:
 
 * :func:`contact_loads_per_point` visits the points one by one: the reference, plain and
@@ -33,9 +47,71 @@ from __future__ import annotations
 
 import math
 
-from footwell.model.assembly import LAW_FOOT, LAW_KNEE
-from footwell.numerics.compile import njit_noalloc
+from footwell.model.assembly import CORNER_TOL_M, LAW_FOOT, LAW_KNEE
+from footwell.numerics.compile import njit_inline, njit_noalloc
 from footwell.physics.contact_laws import foot_contact_wright1998, knee_bolster_hunt_crossley, linear_spring_damper, smooth_coulomb_friction
+
+
+@njit_inline
+def corner_point(pose, frame, a, b, px, py):
+    """(d, nx, ny) of point (px, py) at the corner where surface a ends and surface b starts:
+    d = |P - C| (m) > 0 and n = (C - P) / d when the point is behind both lines, beyond a's end
+    and before b's start (C = b's start), the two ends are within CORNER_TOL_M of each other and
+    the corner is concave (cross(u_a, u_b) > 0) where the surfaces are now; else (0, 0, 0).
+    The tests on a are the exact complements of a's segment test, so that at most one of
+    segment a, the corner and segment b loads the point on each side."""
+    uax = pose[a, 2]
+    uay = pose[a, 3]
+    la = frame[a, 2]
+    rx = px - pose[a, 0]
+    ry = py - pose[a, 1]
+    if rx * uax + ry * uay <= la or -rx * uay + ry * uax >= 0.0:
+        return 0.0, 0.0, 0.0
+    ubx = pose[b, 2]
+    uby = pose[b, 3]
+    qx = px - pose[b, 0]
+    qy = py - pose[b, 1]
+    if qx * ubx + qy * uby >= 0.0 or -qx * uby + qy * ubx >= 0.0:
+        return 0.0, 0.0, 0.0
+    gx = pose[a, 0] + la * uax - pose[b, 0]
+    gy = pose[a, 1] + la * uay - pose[b, 1]
+    if gx * gx + gy * gy > CORNER_TOL_M * CORNER_TOL_M or uax * uby - uay * ubx <= 0.0:
+        return 0.0, 0.0, 0.0
+    d = math.sqrt(qx * qx + qy * qy)
+    return d, -qx / d, -qy / d
+
+
+@njit_inline
+def normal_force(m, i, pen, pen_rate):
+    """Point i's law (foot, knee bolster or linear) at penetration ``pen`` and rate ``pen_rate``."""
+    if m.cp_law[i] == LAW_FOOT:
+        fl = m.foot_law
+        return foot_contact_wright1998(pen, pen_rate, fl[0], fl[1], fl[2], fl[3], fl[4], fl[5])
+    if m.cp_law[i] == LAW_KNEE:
+        return knee_bolster_hunt_crossley(pen, pen_rate, m.cp_k[i], m.cp_c[i])
+    return linear_spring_damper(pen, pen_rate, m.cp_k[i], m.cp_c[i])
+
+
+@njit_inline
+def corner_load(m, i, k, px, py, vx, vy, pose):
+    """(fx, fy, fn, d) of point i (at (px, py), velocity (vx, vy)) at corner k (module docstring):
+    the load on the body (N), its normal part (N) and the penetration d (m); all 0 outside the
+    corner's wedge."""
+    a = m.corners[k, 0]
+    b = m.corners[k, 1]
+    d, nx, ny = corner_point(pose, m.surf_frame, a, b, px, py)
+    if d <= 0.0:
+        return 0.0, 0.0, 0.0, 0.0
+    w = pose[b, 8]
+    rvx = vx - (pose[b, 6] - w * (py - pose[b, 5]))
+    rvy = vy - (pose[b, 7] + w * (px - pose[b, 4]))
+    fn = normal_force(m, i, d, -(rvx * nx + rvy * ny))
+    if fn <= 0.0:
+        return 0.0, 0.0, 0.0, d
+    ux = ny
+    uy = -nx
+    ft = smooth_coulomb_friction(fn, rvx * ux + rvy * uy, m.mu, m.v_friction)
+    return fn * nx + ft * ux, fn * ny + ft * uy, fn, d
 
 
 @njit_noalloc
@@ -88,6 +164,28 @@ def contact_loads_per_point(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo,
             ft = smooth_coulomb_friction(fn, rvx * ux + rvy * uy, m.mu, m.v_friction)
             fx = fn * nx + ft * ux
             fy = fn * ny + ft * uy
+            seg_f[s, 0] += fx
+            seg_f[s, 1] += fy
+            seg_mo[s] += px * fy - py * fx
+            if want_out:
+                r = m.cp_region[i]
+                out[o_reg + 3 * r] += fx
+                out[o_reg + 3 * r + 1] += fy
+                out[o_reg + 3 * r + 2] += fn
+        for k in range(m.corners.shape[0]):
+            a = m.corners[k, 0]
+            b = m.corners[k, 1]
+            if a < m.cp_surf_lo[i] or a >= m.cp_surf_hi[i] or b < m.cp_surf_lo[i] or b >= m.cp_surf_hi[i]:
+                continue
+            vx = ovel[s, 0] - omega[s] * (py - origin[s, 1])
+            vy = ovel[s, 1] + omega[s] * (px - origin[s, 0])
+            fx, fy, fn, pen = corner_load(m, i, k, px, py, vx, vy, pose)
+            if m.cp_law[i] == LAW_FOOT:
+                max_pen_foot = max(max_pen_foot, pen)
+            else:
+                max_pen_seat = max(max_pen_seat, pen)
+            if fn <= 0.0:
+                continue
             seg_f[s, 0] += fx
             seg_f[s, 1] += fy
             seg_mo[s] += px * fy - py * fx
@@ -212,6 +310,24 @@ def contact_loads_grouped(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, o
                     sfy += fy
                     sfn += fn
                     smo += lx * fy - ly * fx
+        # concave corners both of whose surfaces these points may touch: one test of the first
+        # surface's along per point, which almost every point fails
+        for k in range(m.corners.shape[0]):
+            ka = m.corners[k, 0]
+            kb = m.corners[k, 1]
+            if ka < groups[g, 2] or ka >= groups[g, 3] or kb < groups[g, 2] or kb >= groups[g, 3]:
+                continue
+            for i in range(i0, i1):
+                lx = c * cp_xy[i, 0] - sg * cp_xy[i, 1]
+                ly = sg * cp_xy[i, 0] + c * cp_xy[i, 1]
+                fx, fy, fn, pen = corner_load(m, i, k, ox + lx, oy + ly, ovel[s, 0] - omega[s] * ly, ovel[s, 1] + omega[s] * lx, pose)
+                deepest = max(deepest, pen)
+                if fn <= 0.0:
+                    continue
+                sfx += fx
+                sfy += fy
+                sfn += fn
+                smo += lx * fy - ly * fx
         seg_f[s, 0] += sfx
         seg_f[s, 1] += sfy
         seg_mo[s] += smo + ox * sfy - oy * sfx
@@ -232,7 +348,7 @@ def contact_force_distal_of(m, s, y_cut, cs, sn, origin, omega, ovel, pose):
     """The summed contact force (fx, fy) (N) on the points of segment ``s`` whose local y is below
     ``y_cut`` (distal of a cut across the segment at local y = y_cut; the thigh's y runs from 0
     at the hip to minus its length at the knee). The same laws and friction as
-    :func:`contact_loads_per_point`, point by point. Used for the femur load cell's output only
+    :func:`contact_loads_per_point`, point by point, corners included. Used for the femur load cell's output only
     (the state derivative does not call it)."""
     frame = m.surf_frame
     fl = m.foot_law
@@ -273,4 +389,14 @@ def contact_force_distal_of(m, s, y_cut, cs, sn, origin, omega, ovel, pose):
             ft = smooth_coulomb_friction(fn, rvx * ux + rvy * uy, m.mu, m.v_friction)
             fx_sum += fn * nx + ft * ux
             fy_sum += fn * ny + ft * uy
+        for k in range(m.corners.shape[0]):
+            a = m.corners[k, 0]
+            b = m.corners[k, 1]
+            if a < m.cp_surf_lo[i] or a >= m.cp_surf_hi[i] or b < m.cp_surf_lo[i] or b >= m.cp_surf_hi[i]:
+                continue
+            vx = ovel[s, 0] - omega[s] * (py - origin[s, 1])
+            vy = ovel[s, 1] + omega[s] * (px - origin[s, 0])
+            fx, fy, _, _ = corner_load(m, i, k, px, py, vx, vy, pose)
+            fx_sum += fx
+            fy_sum += fy
     return fx_sum, fy_sum

@@ -77,6 +77,11 @@ F_n,p = k, F_n,pd = c. Knee bolster law (Hunt-Crossley, the knee option): F_n = 
 F_n,p = k + lam pdot, F_n,pd = lam p. Where the point is not within the surface's length, not behind its line
 or the force is clamped at 0 the load is zero and so is its derivative (the active branch's
 derivative; on a switch itself there is none).
+Corner contact (a concave junction, contact_loads.corner_point): d = |P - C|, n = (C - P)/d, so
+dn/dP = -(I - n n^T)/d = -u u^T/d (u = (n_y, -n_x)), du/dP = n u^T/d, and with the relative
+velocity held dpdot/dP = (v_t/d) u^T, dv_t/dP = -(pdot/d) u^T; hence
+K = w (-F_n,p n + F_n,pd (v_t/d) u)^T - ((dF_t/dv_t) pdot + F_n)/d u u^T + (F_t/d) n u^T and
+D = -F_n,pd w n^T + (dF_t/dv_t) u u^T (the segment's D with the corner's n, u).
 
 Belt (tension-only spring k (L - L0) along a = anchor - P, on the HAT):
 K = -k (I - (L0/L)(I - a^ a^^T)) while stretched, D = 0. With the restraint options (webbing
@@ -113,6 +118,7 @@ import numpy as np
 from footwell.model.assembly import LAW_FOOT, LAW_KNEE
 from footwell.model.layout import NMUS, NQ, NX
 from footwell.numerics.compile import njit, njit_inline, njit_noalloc
+from footwell.numerics.contact_loads import corner_point
 from footwell.numerics.rhs import STATUS_OK, evaluate
 from footwell.physics.activation_dynamics import activation_interval, activation_now
 from footwell.physics.contact_laws import pretensioner_pull_in
@@ -159,6 +165,69 @@ def new_jacobian_workspace():
         np.empty((NSEG, _NQD)),
         np.empty((NQ, NX)),
     )
+
+
+@njit_inline
+def law_slopes(law, k, c, pen, pr, fa, fb, fc, fd, fe, fv2):
+    """(F_n, F_n,p, F_n,pd) of a point's law (foot, knee bolster or linear; k, c its cp_k,
+    cp_c) at penetration pen > 0 and rate pr; all 0 where the force is clamped at 0."""
+    if law == LAW_FOOT:
+        lp = math.log(pen)
+        elastic = fa * math.exp(fb * lp)
+        r2 = pr * pr + fv2
+        gdm = fc * math.exp(fd * lp + 0.5 * (fe - 1.0) * math.log(r2))
+        fn = elastic + gdm * pr
+        if fn <= 0.0:
+            return 0.0, 0.0, 0.0
+        return fn, (fb * elastic + fd * gdm * pr) / pen, gdm * (fv2 + fe * pr * pr) / r2
+    if law == LAW_KNEE:
+        fn = k * pen + c * pen * pr
+        if fn <= 0.0:
+            return 0.0, 0.0, 0.0
+        return fn, k + c * pr, c * pen
+    fn = k * pen + c * pr
+    if fn <= 0.0:
+        return 0.0, 0.0, 0.0
+    return fn, k, c
+
+
+@njit_inline
+def add_point_load(a, lx, ly, fx, fy, k00, k01, k10, k11, d00, d01, d10, d11, om, wsurf):
+    """Add one point load F at P = O_s + l with K = dF/dP (velocity relative to the surface held)
+    and D = dF/dPdot to the segment's accumulators ``a``; om = omega_s - W and wsurf = W, the
+    surface's angular velocity (whose field V(P) adds -W D Z to dF/dP, see the surface loop)."""
+    zx = -ly  # z x l
+    zy = lx
+    cax = k00 * zx + k01 * zy - om * (d00 * lx + d01 * ly)
+    cay = k10 * zx + k11 * zy - om * (d10 * lx + d11 * ly)
+    cbx = d00 * zx + d01 * zy
+    cby = d10 * zx + d11 * zy
+    # K' = K - W D Z (Z = [[0, -1], [1, 0]])
+    q00 = k00 - wsurf * d01
+    q01 = k01 + wsurf * d00
+    q10 = k10 - wsurf * d11
+    q11 = k11 + wsurf * d10
+    a[_F] += fx
+    a[_F + 1] += fy
+    a[_W] += lx * fx + ly * fy
+    a[_SK] += q00
+    a[_SK + 1] += q01
+    a[_SK + 2] += q10
+    a[_SK + 3] += q11
+    a[_SD] += d00
+    a[_SD + 1] += d01
+    a[_SD + 2] += d10
+    a[_SD + 3] += d11
+    a[_A] += cax
+    a[_A + 1] += cay
+    a[_B] += cbx
+    a[_B + 1] += cby
+    a[_LK] += lx * q10 - ly * q00
+    a[_LK + 1] += lx * q11 - ly * q01
+    a[_LD] += lx * d10 - ly * d00
+    a[_LD + 1] += lx * d11 - ly * d01
+    a[_AM] += lx * cay - ly * cax
+    a[_BM] += lx * cby - ly * cbx
 
 
 @njit_inline
@@ -500,6 +569,50 @@ def jacobian(t, x, m, inp, ws, jws, dx, J):
                 ld1 = s_lu * uy - s_ld * ny
                 a[_LK] -= wsurf * ld1
                 a[_LK + 1] += wsurf * ld0
+        # corner contacts (contact_loads.corner_point): d = |P - C|, n = (C - P)/d, u = (n_y, -n_x),
+        # rates relative to surface b's field. With dn/dP = -u u^T/d, du/dP = n u^T/d,
+        # dpdot/dP = (v_t/d) u^T, dv_t/dP = -(pdot/d) u^T (relative velocity held):
+        #   K = w (-F_n,p n + F_n,pd (v_t/d) u)^T - ((dFt/dvt) pdot + F_n)/d u u^T + (F_t/d) n u^T,
+        #   D = -F_n,pd w n^T + (dFt/dvt) u u^T   (w = n + dFt/dFn u, as for a segment)
+        for k in range(m.corners.shape[0]):
+            ka = m.corners[k, 0]
+            kb = m.corners[k, 1]
+            if ka < groups[g, 2] or ka >= groups[g, 3] or kb < groups[g, 2] or kb >= groups[g, 3]:
+                continue
+            wsurf = pose[kb, 8]
+            for i in range(i0, i1):
+                lx = c * cp_xy[i, 0] - sg * cp_xy[i, 1]
+                ly = sg * cp_xy[i, 0] + c * cp_xy[i, 1]
+                px = ox + lx
+                py = oy + ly
+                dd, nx, ny = corner_point(pose, frame, ka, kb, px, py)
+                if dd <= 0.0:
+                    continue
+                rvx = ovel[s, 0] - omega[s] * ly - (pose[kb, 6] - wsurf * (py - pose[kb, 5]))
+                rvy = ovel[s, 1] + omega[s] * lx - (pose[kb, 7] + wsurf * (px - pose[kb, 4]))
+                pr = -(rvx * nx + rvy * ny)
+                fn, fp, fpd = law_slopes(cp_law[i], cp_k[i], cp_c[i], dd, pr, fa, fb, fc, fd, fe, fv2)
+                if fn <= 0.0:
+                    continue
+                ux = ny
+                uy = -nx
+                vt = rvx * ux + rvy * uy
+                isq = 1.0 / math.sqrt(vt * vt + v02)
+                ft_fn = -mu * vt * isq
+                ft = ft_fn * fn
+                ftv = -mu * fn * v02 * isq * isq * isq
+                wx = nx + ft_fn * ux
+                wy = ny + ft_fn * uy
+                gx = -fp * nx + fpd * vt / dd * ux
+                gy = -fp * ny + fpd * vt / dd * uy
+                cuu = -(ftv * pr + fn) / dd
+                cnu = ft / dd
+                add_point_load(a, lx, ly, fn * nx + ft * ux, fn * ny + ft * uy,
+                               wx * gx + cuu * ux * ux + cnu * nx * ux, wx * gy + cuu * ux * uy + cnu * nx * uy,
+                               wy * gx + cuu * uy * ux + cnu * ny * ux, wy * gy + cuu * uy * uy + cnu * ny * uy,
+                               -fpd * wx * nx + ftv * ux * ux, -fpd * wx * ny + ftv * ux * uy,
+                               -fpd * wy * nx + ftv * uy * ux, -fpd * wy * ny + ftv * uy * uy,
+                               omega[s] - wsurf, wsurf)
 
     # ---- belts (on the HAT): K = -k (I - (L0/L)(I - a^ a^^T)), D = 0 ----
     if inp.belts_on:
