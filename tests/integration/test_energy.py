@@ -1,6 +1,8 @@
 """With every dissipative and driving element off, the total mechanical energy is conserved."""
 
 import math
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -9,6 +11,8 @@ from footwell.model.assembly import LAW_FOOT, REGIONS, with_derived_contacts
 from footwell.numerics.integrators import SUCCESS, dopri5
 from footwell.physics.skeleton_gait2d import frames, mechanical_energy, point_world
 from footwell.simulation import design_state, make_inputs, Scenario
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "unit"))  # corner_helpers
 
 
 R2D = 180.0 / math.pi
@@ -76,7 +80,30 @@ def contact_potential(A, x):
                     e += a * p ** (b + 1) / (b + 1)
                 else:
                     e += 0.5 * A.cp_k[i] * p * p
+    # points in a corner's wedge (contact.corner_contact): the same potentials of d = |P - C|
+    # (corners need the surfaces at rest: no intrusion in these tests)
+    if A.corners.shape[0]:
+        from corner_helpers import wedge_points
+
+        pose = resting_poses(A)
+        for i, _, d in wedge_points(A, pose, x):
+            if A.cp_law[i] == LAW_FOOT:
+                a, b = A.foot_law[0], A.foot_law[1]
+                e += a * d ** (b + 1) / (b + 1)
+            else:
+                e += 0.5 * A.cp_k[i] * d * d
     return e
+
+
+def resting_poses(A):
+    """Every surface's pose with the car at rest and no intrusion (physics.intrusion.surface_poses)."""
+    from footwell.physics.intrusion import NPOSE
+
+    pose = np.zeros((A.surfaces.shape[0], NPOSE))
+    pose[:, 0:2] = A.surfaces[:, 0:2]
+    pose[:, 2:4] = A.surf_frame[:, 0:2]
+    pose[:, 4:6] = A.surfaces[:, 0:2]
+    return pose
 
 
 def potential_energy(A, x):
@@ -138,6 +165,60 @@ def test_energy_is_conserved_with_the_knees_in_the_bolster(model):
     print(f"\nknee contact: max kinetic {kinetic.max():.2f} J, max knee elastic energy {knee_energy.max():.2f} J, relative drift {drift:.2e}")
     assert knee_energy.max() > 1.0  # the knees were loaded
     assert drift < 1e-6
+
+
+def test_energy_is_conserved_with_a_heel_in_the_corner(model):
+    """Corner contact on (contact.corner_contact) with the toepan's and floorpan's real lengths at
+    their junction (every other surface end, and their far ends, extended as above), dissipation
+    off: the toepan and floorpan moved together so that the junction is 2 mm behind and 5 mm above
+    the right heel, which starts 5.4 mm deep in the corner's wedge and is pushed out of it (the
+    forefoot points are left out: the toepan, moved 6 cm rearward with the junction, would
+    otherwise throw the legs). The corner's force f(d) (C - P)/d, d = |P - C|, is the gradient of
+    a d^(b+1)/(b+1), and on the wedge's edges it equals the segments' force: the total energy is
+    conserved to 1e-6 as above. Without the corner contact the same start is not (the heel's force
+    appears at once when it leaves the wedge): 9e-5."""
+    from corner_helpers import point_positions, wedge_points
+
+    mc = model.with_overrides({"contact.corner_contact.enabled": True})
+    A0 = mc.arrays
+    x0 = design_state(mc)
+    heel = point_positions(A0, x0)[0][0]
+    surf = A0.surfaces.copy()
+    shift = heel + np.array([-0.002, 0.005]) - surf[0, 0:2]  # the junction to heel + (-2, 5) mm
+    surf[0:2, 0:2] += shift
+    surf[0:2, 2:4] += shift
+    for j in range(surf.shape[0]):
+        a = surf[j, :2].copy()
+        b = surf[j, 2:].copy()
+        u = (b - a) / np.linalg.norm(b - a)
+        if j != 0:  # the toepan keeps its lower end (the junction)
+            surf[j, :2] = a - 50.0 * u
+        if j != 1:  # the floorpan keeps its front end
+            surf[j, 2:] = b + 50.0 * u
+    keep = ~np.isin(A0.cp_region, [REGIONS.index("forefoot_r"), REGIONS.index("forefoot_l")])
+    A = conservative_arrays(A0)
+    A = with_derived_contacts(A, surfaces=surf, **{f: getattr(A, f)[keep] for f in ("cp_seg", "cp_xy", "cp_law", "cp_region", "cp_surf_lo", "cp_surf_hi", "cp_k", "cp_c")})
+    assert A.corners.tolist() == [[1, 0]]
+    assert [w[0] for w in wedge_points(A, resting_poses(A), x0)] == [0]
+    inp = make_inputs(mc, Scenario(activations=None, initial_state=x0), x0)
+    n = 201
+    t_out = np.linspace(0.0, 1.0, n)
+    drift = {}
+    for on in (True, False):
+        arrays = A if on else A._replace(corner_contact=False, corners=np.zeros((0, 2), dtype=np.int64))
+        x_out = np.zeros((n, 24))
+        res = dopri5(0.0, x0, 1.0, t_out, arrays, inp, 1e-11, np.full(24, 1e-13), 0.0, 1e-3, 10**8, np.full(24, 1e6), x_out)
+        assert res[0] == SUCCESS and res[1] == n
+        E = np.array([total_energy(arrays, x) for x in x_out])
+        kinetic = np.array([total_energy(arrays, x) - potential_energy(arrays, x) for x in x_out])
+        drift[on] = np.max(np.abs(E - E[0])) / max(kinetic.max(), 1.0)
+        if on:
+            in_wedge = sum(bool(wedge_points(A, resting_poses(A), x)) for x in x_out)
+            print(f"\ncorner: {in_wedge} of {n} samples with the heel in the wedge, max kinetic {kinetic.max():.2f} J, relative drift {drift[on]:.2e}")
+            assert in_wedge >= 2 and kinetic.max() > 1.0
+    print(f"without the corner contact: relative drift {drift[False]:.2e}")
+    assert drift[True] < 1e-6
+    assert drift[False] > 1e-5
 
 
 # ---- the restraint options (issue 13): belts and the pelvis point ----------------------------

@@ -61,3 +61,18 @@ def count_in_wedges(A, inp, t, xs):
             n += 1
             deepest = max(deepest, max(r[2] for r in w))
     return n, deepest
+
+
+def corner_contacts(A, pose, x):
+    """[(point, corner k, d, pdot, v_t)] of the points in a corner's wedge: penetration d = |P - C|,
+    its rate and the slip along u = (n_y, -n_x), n = (C - P)/d, relative to surface b's velocity
+    field at P (numerics/contact_loads.corner_load)."""
+    p, v = point_positions(A, x)
+    rows = []
+    for i, k, d in wedge_points(A, pose, x):
+        b = A.corners[k, 1]
+        n = (pose[b, 0:2] - p[i]) / d
+        w = pose[b, 8]
+        rv = v[i] - (pose[b, 6:8] + w * np.array([-(p[i, 1] - pose[b, 5]), p[i, 0] - pose[b, 4]]))
+        rows.append((i, k, d, -rv @ n, rv @ np.array([n[1], -n[0]])))
+    return rows

@@ -87,6 +87,23 @@ def switch_signature(A, inp, t, x):
                       np.where(knee, A.cp_k * pen + A.cp_c * pen * pr, A.cp_k * pen + A.cp_c * pr))
         inside = (along >= 0.0) & (along <= length) & (dist < 0.0)
         sig += [along[on] >= 0.0, along[on] <= length, dist[on] < 0.0, (inside & (fn > 0.0))[on]]
+    if A.corners.shape[0]:
+        # corners (contact.corner_contact): per point that may touch both surfaces, in the wedge and
+        # its force above the clamp (the wedge's edges are the segments' along switches above)
+        from corner_helpers import corner_contacts
+
+        wedge = np.zeros((A.corners.shape[0], s.size), bool)
+        loaded = np.zeros_like(wedge)
+        for i, k, dd, pdot, _ in corner_contacts(A, pose, x):
+            wedge[k, i] = True
+            if foot[i]:
+                f = a * dd**b + c * dd**d * pdot * (pdot * pdot + vr * vr) ** (0.5 * (e - 1.0))
+            elif A.cp_law[i] == LAW_KNEE:
+                f = A.cp_k[i] * dd + A.cp_c[i] * dd * pdot
+            else:
+                f = A.cp_k[i] * dd + A.cp_c[i] * pdot
+            loaded[k, i] = f > 0.0
+        sig += [wedge.ravel(), loaded.ravel()]
     if inp.belts_on:
         options = inp.belt_damping_on or inp.pretension_on or inp.limiter_on
         stretched = []

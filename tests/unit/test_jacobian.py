@@ -38,6 +38,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+from corner_helpers import corner_contacts, wedge_points  # noqa: E402
 from jacobian_helpers import analytic, central_fd, fd_steps, off_switches, poses, relative_velocity, switch_signature  # noqa: E402
 
 from footwell.model.assembly import LAW_FOOT  # noqa: E402
@@ -57,7 +58,8 @@ PEN_MARGIN = 1e-4  # m
 
 
 def contact_state(A, inp, t, x):
-    """Per loaded (point, surface): law, penetration, penetration rate and slip velocity."""
+    """Per loaded (point, surface) and (point, corner): law, penetration, penetration rate and slip
+    velocity."""
     _, omega, origin, ovel, cs, sn = frames_cs(x[:9].copy(), x[9:18].copy(), A.joint_offset)
     pose = poses(A, inp, t)
     rows = []
@@ -75,6 +77,9 @@ def contact_state(A, inp, t, x):
             dist = -rx * uy + ry * ux
             if 0.0 <= along <= length and dist < 0.0:
                 rows.append((A.cp_law[i], -dist, rvx * uy - rvy * ux, rvx * ux + rvy * uy))
+    # and per (point, corner) in the corner's wedge (contact.corner_contact on)
+    for i, _, d, pdot, vt in corner_contacts(A, pose, x):
+        rows.append((A.cp_law[i], d, pdot, vt))
     return np.array(rows).reshape(-1, 4)
 
 
@@ -560,3 +565,29 @@ def test_crash_states_with_a_moving_rotating_toepan_and_floorpan(model, braking,
         on_moving += int((c[:, 0] == LAW_FOOT).sum())
         compare(A, inp, t, x, f"intrusion, crash {muscles}, t = {t:.4f}")
     assert on_moving >= 5
+
+
+@pytest.mark.parametrize("muscles", ["MN", "NM"])
+def test_crash_states_with_points_in_the_corner(model, braking, rng, muscles):
+    """Corner contact on (contact.corner_contact) and 17 cm of toepan intrusion with the floorpan
+    following: the heels are driven into the wedge under the toepan-floorpan junction and load
+    its corner point (radial normal: dn/dP = -(I - n n^T)/d and the rest of the corner's K, D)."""
+    from footwell.experiments.crash import crash_scenarios
+
+    mi = model.with_overrides({"contact.corner_contact.enabled": True, "intrusion.toepan.enabled": True,
+                               "intrusion.toepan.rearward_m": 0.17, "intrusion.floorpan.enabled": True,
+                               "intrusion.floorpan.with_toepan": True})
+    A = mi.arrays
+    x_b, act = braking
+    sc = crash_scenarios(mi, x_b, act, end_time_s=0.16)[muscles]
+    res = simulate(mi, sc)
+    assert res.success
+    inp = make_inputs(mi, sc, sc.initial_state)
+    during = np.array([k for k in range(res.t.size) if wedge_points(A, poses(A, inp, float(res.t[k])), res.x[k])])
+    assert during.size > 50
+    t_of, make = perturbed_samples(res, during)
+    in_corner = 0
+    for t, x in random_acceptable(A, inp, t_of, make, rng, 5):
+        in_corner += len(corner_contacts(A, poses(A, inp, t), x))
+        compare(A, inp, t, x, f"corner, intrusion 17 cm, crash {muscles}, t = {t:.4f}")
+    assert in_corner >= 5

@@ -45,9 +45,9 @@ ModelArrays = namedtuple(
         # (cp_k, cp_c: the linear law's k and c; the knee law's k and lam)
         "cp_seg", "cp_xy", "cp_law", "cp_region", "cp_surf_lo", "cp_surf_hi", "cp_k", "cp_c", "cp_groups",
         "foot_law", "surfaces", "surf_frame", "mu", "v_friction",
-        # concave corners between surfaces (surface_corners): rows [a, b], a's end is b's start;
-        # none unless contact.corner_contact.enabled
-        "corners",
+        # the corner contact option (contact.corner_contact.enabled) and the concave corners between
+        # surfaces (surface_corners): rows [a, b], a's end is b's start; none while it is off
+        "corner_contact", "corners",
         # belts (0 lap, 1 shoulder)
         "belt_anchor", "belt_attach", "belt_strain_at_ref", "belt_ref_force",
         # femur load cell (knee file): the cut's local y on the thigh, the mass distal of it on the
@@ -236,13 +236,18 @@ def surface_corners(surfaces: np.ndarray) -> np.ndarray:
     return np.array(rows, dtype=np.int64).reshape(-1, 2)
 
 
+def corners_of(surfaces: np.ndarray, enabled: bool) -> np.ndarray:
+    """The corners that load points: :func:`surface_corners` with the option on, none (0, 2) off."""
+    return surface_corners(surfaces) if enabled else np.zeros((0, 2), dtype=np.int64)
+
+
 def with_derived_contacts(A: ModelArrays, **changes) -> ModelArrays:
     """``A`` with ``changes`` (contact points or surfaces) and its derived fields, the contact
-    groups, the surface frames and (when the corner contact is on, i.e. ``A`` has corners) the
-    corners, computed again to match them."""
+    groups, the surface frames and (with the corner contact on) the corners, computed again to
+    match them."""
     A = A._replace(**changes)
     return A._replace(cp_groups=contact_groups(A.cp_seg, A.cp_law, A.cp_surf_lo, A.cp_surf_hi, A.cp_region),
-                      surf_frame=surface_frames(A.surfaces), corners=surface_corners(A.surfaces) if A.corners.shape[0] else A.corners)
+                      surf_frame=surface_frames(A.surfaces), corners=corners_of(A.surfaces, A.corner_contact))
 
 
 def assemble(model) -> ModelArrays:
@@ -355,7 +360,8 @@ def assemble(model) -> ModelArrays:
         foot_law=np.array([fc["a_N_per_m_b"], fc["b"], fc["c_N"], fc["d"], fc["e"], c["foot_contact_regularisation"]["velocity_m_per_s"]]),
         surfaces=surfaces,
         surf_frame=surface_frames(surfaces),
-        corners=surface_corners(surfaces) if c["corner_contact"]["enabled"] else np.zeros((0, 2), dtype=np.int64),
+        corner_contact=bool(c["corner_contact"]["enabled"]),
+        corners=corners_of(surfaces, bool(c["corner_contact"]["enabled"])),
         mu=float(c["friction"]["coefficient"]),
         v_friction=float(c["friction_smoothing"]["velocity_m_per_s"]),
         belt_anchor=np.array([v["belt_anchors"]["lap_xy_m"], v["belt_anchors"]["shoulder_xy_m"]], dtype=np.float64),
