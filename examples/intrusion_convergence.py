@@ -9,9 +9,12 @@ whole-run peaks' worst change for information, and the worst crash-phase change 
     python examples/intrusion_convergence.py
     python examples/intrusion_convergence.py --json OUT.json    (and writes the rows)
 
-Exit code 1 if a crash-phase peak moves by its bound or more: 1e-3, except the one peak in KNOWN
-(NM's rearfoot peak with 17 cm and the floorpan following, 2.3e-3, bound 5e-3; see KNOWN for why).
+Exit code 1 if a crash-phase peak moves by its bound or more: 1e-3 for every peak (KNOWN, for
+exceptions, is empty since the corner contact, see CORNER).
 tests/integration/test_intrusion_convergence.py runs the same cases (CASES) with the same bounds.
+
+Every case has the corner contact at the toepan-floorpan junction on (``contact.corner_contact``,
+docs/model.md section 5), which is off by default.
 
 Cases (every one starts at the impact's clock, as the option does):
 
@@ -34,27 +37,26 @@ from pathlib import Path
 import numpy as np
 
 EXAMPLE_SCENARIO = Path(__file__).resolve().parent / "toepan_intrusion.toml"
+#: every case has the corner contact at the toepan-floorpan junction on (contact.corner_contact,
+#: docs/model.md section 4): without it a heel driven into the wedge under the junction is unloaded
+#: until a surface's end passes it, and its force then jumps
+CORNER = {"contact.corner_contact.enabled": True}
 #: name: (parameter overrides, intrusion from examples/toepan_intrusion.toml's file?)
 CASES = {
-    "toepan_17cm_floorpan": ({"intrusion.toepan.enabled": True, "intrusion.toepan.rearward_m": 0.17,
+    "toepan_17cm_floorpan": ({**CORNER, "intrusion.toepan.enabled": True, "intrusion.toepan.rearward_m": 0.17,
                               "intrusion.floorpan.enabled": True, "intrusion.floorpan.with_toepan": True}, False),
-    "rotation": ({"intrusion.toepan.enabled": True, "intrusion.toepan.rearward_m": 0.13, "intrusion.toepan.upward_m": 0.02,
+    "rotation": ({**CORNER, "intrusion.toepan.enabled": True, "intrusion.toepan.rearward_m": 0.13, "intrusion.toepan.upward_m": 0.02,
                   "intrusion.toepan.rotation_deg": 8.0, "intrusion.floorpan.enabled": True, "intrusion.floorpan.with_toepan": True}, False),
-    "ev5_file": ({}, True),
+    "ev5_file": (dict(CORNER), True),
 }
 FACTORS = (1.0, 100.0)
 BOUND = 1e-3
-#: (case, crash, peak): its bound, for the peaks that do not meet BOUND at the default tolerances.
-#: NM with 17 cm and the floorpan following: the relaxed foot's heel is driven 2.1 cm deep into the
-#: corner below the toepan-floorpan junction, behind both surface lines but within neither
-#: segment (past the floorpan's front end, before the toepan's lower end), so unloaded; when the
-#: toepan's lower end passes it (t = 0.109 s) its force jumps from 0 to about 150 N. The peak of
-#: F_RF 1 ms later (2553.6 N at the default tolerances, 2559.4 N with braking and crash 100x tighter,
-#: 2559.4 N with the crash 1000x and 2559.2 N with it 10x tighter) depends on how the integrator
-#: stepped across that jump: 2.3e-3. A property of the finite
-#: surface segments at a concave junction (a penetrating point that crosses a segment's end gains
-#: or loses its force at once), which the intrusion provokes; not of the intrusion's equations.
-KNOWN = {("toepan_17cm_floorpan", "NM", "F_RF_N"): 5e-3}
+#: (case, crash, peak): its bound, for peaks that do not meet BOUND at the default tolerances: none.
+#: (Before the corner contact, NM's rearfoot peak with 17 cm and the floorpan following moved by
+#: 2.3e-3: its heel, driven 2.1 cm into the wedge under the toepan-floorpan junction, was unloaded
+#: until the toepan's lower end passed it and its force jumped from 0 to about 150 N. With the
+#: corner contact it is loaded by the corner point and the peak moves by 1.5e-5.)
+KNOWN: dict = {}
 
 
 def bound(case: str, crash: str, peak: str) -> float:
@@ -152,7 +154,8 @@ def main(argv=None) -> int:
     print("|---|---:|---:|---:|")
     for case, w in worst.items():
         print(f"| {case} | {w['MN_MX']:.1e} | {w['NM']:.1e} | {w['whole_run']:.1e} |")
-    print(f"\nevery crash-phase peak below its bound ({BOUND:g}; {', '.join(f'{k[1]} {k[2][:-2]} of {k[0]} {v:g}' for k, v in KNOWN.items())}): "
+    known = "; " + ", ".join(f"{k[1]} {k[2][:-2]} of {k[0]} {v:g}" for k, v in KNOWN.items()) if KNOWN else ""
+    print(f"\nevery crash-phase peak below its bound ({BOUND:g}{known}): "
           f"{'yes' if not over else 'NO: ' + ', '.join(map(str, over))}")
     if a.json is not None:
         a.json.parent.mkdir(parents=True, exist_ok=True)

@@ -1,7 +1,6 @@
-"""Convergence with toepan and floorpan intrusion on (issue 13): every crash-phase peak of NM, MN
-and MX moves by less than 1e-3 (relative) when the braking and crash tolerances are tightened
-100x (NM's rearfoot peak with 17 cm: less than 5e-3, see examples/intrusion_convergence.py
-KNOWN), for an analytic 17 cm ramp with the floorpan following, an analytic ramp with rotation, and
+"""Convergence with toepan and floorpan intrusion on (issue 13) and the corner contact at the
+toepan-floorpan junction on: every crash-phase peak of NM, MN and MX moves by less than 1e-3
+(relative) when the braking and crash tolerances are tightened 100x, for an analytic 17 cm ramp with the floorpan following, an analytic ramp with rotation, and
 the EV5 test file of examples/toepan_intrusion.toml read by the scenario-file reader (the pattern
 of test_restraints_convergence.py). The cases and the comparison are those of
 examples/intrusion_convergence.py, which prints the figures docs/model.md section 9.5 quotes."""
@@ -44,10 +43,10 @@ def test_peaks_converge_with_intrusion(model, braking_states, case):
     got = conv.case_peaks(model, case, act, x_b)
     rows = conv.changes(got, case)
     assert {r["crash"] for r in rows} == {"NM", "MN", "MX"} and len(rows) == 11
+    assert conv.KNOWN == {}  # no exceptions: 1e-3 for every peak (NM's rearfoot peak with 17 cm
+    # moved by 2.3e-3 before the corner contact, its heel unloaded in the wedge under the junction)
     for r in rows:
-        # 1e-3 for every peak of MN and MX; NM's rearfoot peak with 17 cm has 5e-3 (2.3e-3 measured:
-        # its heel crosses the toepan's lower end 2 cm behind the line, a jump of its force; conv.KNOWN)
-        assert r["bound"] == conv.BOUND or r["crash"] == "NM"
+        assert r["bound"] == conv.BOUND
         assert r["change"] < r["bound"], (case, r)
     # the intrusion did act: MN's rearfoot peak well above the rigid interior's (685 N, docs/intrusion.md)
     mn_rf = next(r["tight_N"] for r in rows if r["crash"] == "MN" and r["peak"] == "F_RF_N")

@@ -42,13 +42,13 @@ def wedge_points(A, pose, x):
         end_a = pose[a, 0:2] + A.surf_frame[a, 2] * ua
         if np.hypot(*(end_a - pose[b, 0:2])) > CORNER_TOL_M or ua[0] * ub[1] - ua[1] * ub[0] <= 0.0:
             continue
-        for i in range(A.cp_seg.size):
-            if not (A.cp_surf_lo[i] <= a < A.cp_surf_hi[i] and A.cp_surf_lo[i] <= b < A.cp_surf_hi[i]):
-                continue
-            r = p[i] - pose[a, 0:2]
-            q = p[i] - pose[b, 0:2]
-            if r @ ua > A.surf_frame[a, 2] and -r[0] * ua[1] + r[1] * ua[0] < 0.0 and q @ ub < 0.0 and -q[0] * ub[1] + q[1] * ub[0] < 0.0:
-                rows.append((i, k, float(np.hypot(*q))))
+        both = (A.cp_surf_lo <= a) & (a < A.cp_surf_hi) & (A.cp_surf_lo <= b) & (b < A.cp_surf_hi)
+        r = p - pose[a, 0:2]
+        q = p - pose[b, 0:2]
+        inside = (both & (r @ ua > A.surf_frame[a, 2]) & (-r[:, 0] * ua[1] + r[:, 1] * ua[0] < 0.0)
+                  & (q @ ub < 0.0) & (-q[:, 0] * ub[1] + q[:, 1] * ub[0] < 0.0))
+        for i in np.flatnonzero(inside):
+            rows.append((int(i), k, float(np.hypot(*q[i]))))
     return rows
 
 
