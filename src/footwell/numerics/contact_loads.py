@@ -38,8 +38,10 @@ Two versions compute the same sums:
   surfaces and output region (:func:`footwell.model.assembly.contact_groups`), with the segment's and the
   surface's constants taken out of the inner loop, and evaluates the linear law's groups
   without early exits (``linear_spring_damper`` and ``smooth_coulomb_friction`` written out,
-  unloaded points giving zero). Used by the state derivative; about twice as fast
-  (docs/performance.md).
+  unloaded points giving zero). Two passes: :func:`segment_loads_grouped` (the segments) and,
+  only when there are corners, :func:`corner_loads_grouped`; the state derivative calls the two
+  itself (numerics/rhs.py), so that with the corner contact off it runs exactly what it ran
+  before the corners existed. About twice as fast as the reference (docs/performance.md).
   tests/unit/test_contact_loads.py checks that both give the same loads.
 """
 
@@ -200,7 +202,20 @@ def contact_loads_per_point(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo,
 @njit_noalloc
 def contact_loads_grouped(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, out, want_out, o_reg):
     """Same loads, outputs and returns as :func:`contact_loads_per_point`, summed group by group
-    (another order of the same sums)."""
+    (another order of the same sums): :func:`segment_loads_grouped`, then, only when there are
+    corners (contact.corner_contact on), :func:`corner_loads_grouped` in a pass of its own."""
+    max_pen_foot, max_pen_seat = segment_loads_grouped(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, out, want_out, o_reg)
+    if m.corners.shape[0] > 0:
+        pf, ps = corner_loads_grouped(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, out, want_out, o_reg)
+        max_pen_foot = max(max_pen_foot, pf)
+        max_pen_seat = max(max_pen_seat, ps)
+    return max_pen_foot, max_pen_seat
+
+
+@njit_noalloc
+def segment_loads_grouped(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, out, want_out, o_reg):
+    """The segment contacts of :func:`contact_loads_grouped`, group by group (the whole sum
+    without corners)."""
     frame = m.surf_frame
     groups = m.cp_groups
     fl = m.foot_law
@@ -310,24 +325,6 @@ def contact_loads_grouped(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, o
                     sfy += fy
                     sfn += fn
                     smo += lx * fy - ly * fx
-        # concave corners both of whose surfaces these points may touch: one test of the first
-        # surface's along per point, which almost every point fails
-        for k in range(m.corners.shape[0]):
-            ka = m.corners[k, 0]
-            kb = m.corners[k, 1]
-            if ka < groups[g, 2] or ka >= groups[g, 3] or kb < groups[g, 2] or kb >= groups[g, 3]:
-                continue
-            for i in range(i0, i1):
-                lx = c * cp_xy[i, 0] - sg * cp_xy[i, 1]
-                ly = sg * cp_xy[i, 0] + c * cp_xy[i, 1]
-                fx, fy, fn, pen = corner_load(m, i, k, ox + lx, oy + ly, ovel[s, 0] - omega[s] * ly, ovel[s, 1] + omega[s] * lx, pose)
-                deepest = max(deepest, pen)
-                if fn <= 0.0:
-                    continue
-                sfx += fx
-                sfy += fy
-                sfn += fn
-                smo += lx * fy - ly * fx
         seg_f[s, 0] += sfx
         seg_f[s, 1] += sfy
         seg_mo[s] += smo + ox * sfy - oy * sfx
@@ -340,6 +337,60 @@ def contact_loads_grouped(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, o
             out[o_reg + 3 * r] += sfx
             out[o_reg + 3 * r + 1] += sfy
             out[o_reg + 3 * r + 2] += sfn
+    return max_pen_foot, max_pen_seat
+
+
+@njit_noalloc
+def corner_loads_grouped(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, out, want_out, o_reg):
+    """The corner contacts of :func:`contact_loads_grouped`, group by group: for every group
+    whose surfaces include both of a corner's, one test of the first surface's along per point
+    (which almost every point fails), and the corner's load where it is in the wedge. Adds to
+    seg_f, seg_mo and the region outputs; returns the deepest foot and seat corner penetrations."""
+    groups = m.cp_groups
+    cp_xy = m.cp_xy
+    max_pen_foot = 0.0
+    max_pen_seat = 0.0
+    for g in range(groups.shape[0]):
+        i0 = groups[g, 0]
+        i1 = groups[g, 1]
+        s = m.cp_seg[i0]
+        c = cs[s]
+        sg = sn[s]
+        ox = origin[s, 0]
+        oy = origin[s, 1]
+        for k in range(m.corners.shape[0]):
+            ka = m.corners[k, 0]
+            kb = m.corners[k, 1]
+            if ka < groups[g, 2] or ka >= groups[g, 3] or kb < groups[g, 2] or kb >= groups[g, 3]:
+                continue
+            sfx = 0.0
+            sfy = 0.0
+            sfn = 0.0
+            smo = 0.0
+            deepest = 0.0
+            for i in range(i0, i1):
+                lx = c * cp_xy[i, 0] - sg * cp_xy[i, 1]
+                ly = sg * cp_xy[i, 0] + c * cp_xy[i, 1]
+                fx, fy, fn, pen = corner_load(m, i, k, ox + lx, oy + ly, ovel[s, 0] - omega[s] * ly, ovel[s, 1] + omega[s] * lx, pose)
+                deepest = max(deepest, pen)
+                if fn <= 0.0:
+                    continue
+                sfx += fx
+                sfy += fy
+                sfn += fn
+                smo += lx * fy - ly * fx
+            seg_f[s, 0] += sfx
+            seg_f[s, 1] += sfy
+            seg_mo[s] += smo + ox * sfy - oy * sfx
+            if m.cp_law[i0] == LAW_FOOT:
+                max_pen_foot = max(max_pen_foot, deepest)
+            else:
+                max_pen_seat = max(max_pen_seat, deepest)
+            if want_out:
+                r = m.cp_region[i0]
+                out[o_reg + 3 * r] += sfx
+                out[o_reg + 3 * r + 1] += sfy
+                out[o_reg + 3 * r + 2] += sfn
     return max_pen_foot, max_pen_seat
 
 

@@ -318,6 +318,77 @@ def belt_options_loads(t, b, lx, ly, bx, by, blen, kb, rest, om, ovel, vv, inp, 
 
 
 @njit_noalloc
+def corner_jacobian_loads(m, cs, sn, origin, omega, ovel, pose, acc):
+    """Add every corner contact's load and its K, D (contact_loads.corner_point; the module
+    docstring) to the segments' accumulators ``acc``, group by group."""
+    groups = m.cp_groups
+    frame = m.surf_frame
+    fl = m.foot_law
+    fa, fb, fc, fd, fe, fv = fl[0], fl[1], fl[2], fl[3], fl[4], fl[5]
+    fv2 = fv * fv
+    cp_seg = m.cp_seg
+    cp_xy = m.cp_xy
+    cp_law = m.cp_law
+    cp_k = m.cp_k
+    cp_c = m.cp_c
+    mu = m.mu
+    v02 = m.v_friction * m.v_friction
+    for g in range(groups.shape[0]):
+        i0 = groups[g, 0]
+        i1 = groups[g, 1]
+        s = cp_seg[i0]
+        c = cs[s]
+        sg = sn[s]
+        ox = origin[s, 0]
+        oy = origin[s, 1]
+        a = acc[s]
+        # corner contacts (contact_loads.corner_point): d = |P - C|, n = (C - P)/d, u = (n_y, -n_x),
+        # rates relative to surface b's field. With dn/dP = -u u^T/d, du/dP = n u^T/d,
+        # dpdot/dP = (v_t/d) u^T, dv_t/dP = -(pdot/d) u^T (relative velocity held):
+        #   K = w (-F_n,p n + F_n,pd (v_t/d) u)^T - ((dFt/dvt) pdot + F_n)/d u u^T + (F_t/d) n u^T,
+        #   D = -F_n,pd w n^T + (dFt/dvt) u u^T   (w = n + dFt/dFn u, as for a segment)
+        for k in range(m.corners.shape[0]):
+            ka = m.corners[k, 0]
+            kb = m.corners[k, 1]
+            if ka < groups[g, 2] or ka >= groups[g, 3] or kb < groups[g, 2] or kb >= groups[g, 3]:
+                continue
+            wsurf = pose[kb, 8]
+            for i in range(i0, i1):
+                lx = c * cp_xy[i, 0] - sg * cp_xy[i, 1]
+                ly = sg * cp_xy[i, 0] + c * cp_xy[i, 1]
+                px = ox + lx
+                py = oy + ly
+                dd, nx, ny = corner_point(pose, frame, ka, kb, px, py)
+                if dd <= 0.0:
+                    continue
+                rvx = ovel[s, 0] - omega[s] * ly - (pose[kb, 6] - wsurf * (py - pose[kb, 5]))
+                rvy = ovel[s, 1] + omega[s] * lx - (pose[kb, 7] + wsurf * (px - pose[kb, 4]))
+                pr = -(rvx * nx + rvy * ny)
+                fn, fp, fpd = law_slopes(cp_law[i], cp_k[i], cp_c[i], dd, pr, fa, fb, fc, fd, fe, fv2)
+                if fn <= 0.0:
+                    continue
+                ux = ny
+                uy = -nx
+                vt = rvx * ux + rvy * uy
+                isq = 1.0 / math.sqrt(vt * vt + v02)
+                ft_fn = -mu * vt * isq
+                ft = ft_fn * fn
+                ftv = -mu * fn * v02 * isq * isq * isq
+                wx = nx + ft_fn * ux
+                wy = ny + ft_fn * uy
+                gx = -fp * nx + fpd * vt / dd * ux
+                gy = -fp * ny + fpd * vt / dd * uy
+                cuu = -(ftv * pr + fn) / dd
+                cnu = ft / dd
+                add_point_load(a, lx, ly, fn * nx + ft * ux, fn * ny + ft * uy,
+                               wx * gx + cuu * ux * ux + cnu * nx * ux, wx * gy + cuu * ux * uy + cnu * nx * uy,
+                               wy * gx + cuu * uy * ux + cnu * ny * ux, wy * gy + cuu * uy * uy + cnu * ny * uy,
+                               -fpd * wx * nx + ftv * ux * ux, -fpd * wx * ny + ftv * ux * uy,
+                               -fpd * wy * nx + ftv * uy * ux, -fpd * wy * ny + ftv * uy * uy,
+                               omega[s] - wsurf, wsurf)
+
+
+@njit_noalloc
 def jacobian(t, x, m, inp, ws, jws, dx, J):
     """Write dx = f(t, x) into ``dx`` (24,) and J = df/dx into ``J`` (24, 24).
 
@@ -569,50 +640,8 @@ def jacobian(t, x, m, inp, ws, jws, dx, J):
                 ld1 = s_lu * uy - s_ld * ny
                 a[_LK] -= wsurf * ld1
                 a[_LK + 1] += wsurf * ld0
-        # corner contacts (contact_loads.corner_point): d = |P - C|, n = (C - P)/d, u = (n_y, -n_x),
-        # rates relative to surface b's field. With dn/dP = -u u^T/d, du/dP = n u^T/d,
-        # dpdot/dP = (v_t/d) u^T, dv_t/dP = -(pdot/d) u^T (relative velocity held):
-        #   K = w (-F_n,p n + F_n,pd (v_t/d) u)^T - ((dFt/dvt) pdot + F_n)/d u u^T + (F_t/d) n u^T,
-        #   D = -F_n,pd w n^T + (dFt/dvt) u u^T   (w = n + dFt/dFn u, as for a segment)
-        for k in range(m.corners.shape[0]):
-            ka = m.corners[k, 0]
-            kb = m.corners[k, 1]
-            if ka < groups[g, 2] or ka >= groups[g, 3] or kb < groups[g, 2] or kb >= groups[g, 3]:
-                continue
-            wsurf = pose[kb, 8]
-            for i in range(i0, i1):
-                lx = c * cp_xy[i, 0] - sg * cp_xy[i, 1]
-                ly = sg * cp_xy[i, 0] + c * cp_xy[i, 1]
-                px = ox + lx
-                py = oy + ly
-                dd, nx, ny = corner_point(pose, frame, ka, kb, px, py)
-                if dd <= 0.0:
-                    continue
-                rvx = ovel[s, 0] - omega[s] * ly - (pose[kb, 6] - wsurf * (py - pose[kb, 5]))
-                rvy = ovel[s, 1] + omega[s] * lx - (pose[kb, 7] + wsurf * (px - pose[kb, 4]))
-                pr = -(rvx * nx + rvy * ny)
-                fn, fp, fpd = law_slopes(cp_law[i], cp_k[i], cp_c[i], dd, pr, fa, fb, fc, fd, fe, fv2)
-                if fn <= 0.0:
-                    continue
-                ux = ny
-                uy = -nx
-                vt = rvx * ux + rvy * uy
-                isq = 1.0 / math.sqrt(vt * vt + v02)
-                ft_fn = -mu * vt * isq
-                ft = ft_fn * fn
-                ftv = -mu * fn * v02 * isq * isq * isq
-                wx = nx + ft_fn * ux
-                wy = ny + ft_fn * uy
-                gx = -fp * nx + fpd * vt / dd * ux
-                gy = -fp * ny + fpd * vt / dd * uy
-                cuu = -(ftv * pr + fn) / dd
-                cnu = ft / dd
-                add_point_load(a, lx, ly, fn * nx + ft * ux, fn * ny + ft * uy,
-                               wx * gx + cuu * ux * ux + cnu * nx * ux, wx * gy + cuu * ux * uy + cnu * nx * uy,
-                               wy * gx + cuu * uy * ux + cnu * ny * ux, wy * gy + cuu * uy * uy + cnu * ny * uy,
-                               -fpd * wx * nx + ftv * ux * ux, -fpd * wx * ny + ftv * ux * uy,
-                               -fpd * wy * nx + ftv * uy * ux, -fpd * wy * ny + ftv * uy * uy,
-                               omega[s] - wsurf, wsurf)
+    if m.corners.shape[0] > 0:
+        corner_jacobian_loads(m, cs, sn, origin, omega, ovel, pose, acc)
 
     # ---- belts (on the HAT): K = -k (I - (L0/L)(I - a^ a^^T)), D = 0 ----
     if inp.belts_on:

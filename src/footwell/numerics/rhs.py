@@ -24,7 +24,7 @@ from footwell.model.layout import NMUS, NX, STATE_NAMES  # noqa: F401 (re-export
 from footwell.model.schema import MUSCLE_NAMES
 from footwell.numerics.compile import njit, njit_inline, njit_noalloc
 from footwell.numerics.linalg import cholesky_solve_inplace
-from footwell.numerics.contact_loads import contact_force_distal_of, contact_loads_grouped
+from footwell.numerics.contact_loads import contact_force_distal_of, corner_loads_grouped, segment_loads_grouped
 from footwell.physics.activation_dynamics import activation_interval, activation_now
 from footwell.physics.contact_laws import belt_force, belt_tension, pretensioner_pull_in
 from footwell.physics.intrusion import NPOSE, intrusion_now, surface_poses
@@ -178,7 +178,12 @@ def evaluate(t, x, m, inp, ws, dx, out):
     surface_poses(t, m, inp, vd, vv, pose)
 
     # ---- contact points ----
-    max_pen_foot, max_pen_seat = contact_loads_grouped(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, out, want_out, _O_REG)
+    # (contact_loads_grouped's two passes, called here so that without corners nothing is added)
+    max_pen_foot, max_pen_seat = segment_loads_grouped(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, out, want_out, _O_REG)
+    if m.corners.shape[0] > 0:
+        pen_f, pen_s = corner_loads_grouped(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, out, want_out, _O_REG)
+        max_pen_foot = max(max_pen_foot, pen_f)
+        max_pen_seat = max(max_pen_seat, pen_s)
 
     # ---- belts (on the HAT) ----
     if inp.belts_on:
