@@ -112,12 +112,15 @@ def run(out: Path, workers: int | None) -> None:
     runs = {}
     for cm in (0.0, 10.0, 20.0):
         m = model.with_overrides({"intrusion.toepan.enabled": True, "intrusion.floorpan.enabled": True, "intrusion.floorpan.with_toepan": True,
+                                  "contact.corner_contact.enabled": True,
                                   "intrusion.toepan.rearward_m": cm / 100, "intrusion.toepan.duration_s": 0.06})
         runs[f"ramp {cm:.0f} cm"] = simulate(m, crash_scenarios(m, opt.evaluation.end_state, opt.activations)["MN"])
     sf = load_scenario(SCENARIO)
     measured = read_intrusion(sf.intrusion["file"], **intrusion_options(sf))
-    runs["EV5 file (13 cm)"] = simulate(model, replace(crash_scenarios(model, opt.evaluation.end_state, opt.activations)["MN"], intrusion=measured))
-    m13 = model.with_overrides({"intrusion.toepan.enabled": True, "intrusion.floorpan.enabled": True, "intrusion.floorpan.with_toepan": True})
+    m_file = model.with_overrides(sf.overrides())  # [intrusion] switches the corner contact on
+    runs["EV5 file (13 cm)"] = simulate(m_file, replace(crash_scenarios(m_file, opt.evaluation.end_state, opt.activations)["MN"], intrusion=measured))
+    m13 = model.with_overrides({"intrusion.toepan.enabled": True, "intrusion.floorpan.enabled": True, "intrusion.floorpan.with_toepan": True,
+                                  "contact.corner_contact.enabled": True})
     runs["ramp 13 cm (parameter file)"] = simulate(m13, crash_scenarios(m13, opt.evaluation.end_state, opt.activations)["MN"])
     fig, axes = plt.subplots(1, 4, figsize=(15, 3.8), sharex=True)
     cmp = ["| MN crash | intrusion (cm) | F_RF (N) | F_AT (N) | F_AJ (N) | F_AJC (N) |", "|---|---:|---:|---:|---:|---:|"]

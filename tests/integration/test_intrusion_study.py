@@ -98,6 +98,7 @@ def test_intrusion_from_a_test_file_in_a_study(tmp_path_factory, model):
     assert row["status"] == "success"
     measured = read_intrusion(EV5, fmt="ev5", floorpan=True)
     assert row["max_toepan_intrusion_rearward_m"] == pytest.approx(float(np.max(measured.rearward_m)), rel=0.02)
-    cp = _direct(res, row, model, measured)
+    assert sf.parameters == {"contact.corner_contact.enabled": True}  # [base.intrusion] switches the corner contact on
+    cp = _direct(res, row, model.with_overrides(sf.parameters), measured)
     for k in ("F_RF_N", "F_AT_N", "F_AJ_N", "F_AJC_N"):
         assert row[f"peak_{k[:-2]}_N"] == pytest.approx(cp.peaks[k], rel=1e-9), k

@@ -136,7 +136,8 @@ shape = "smoothstep_c1"
 floorpan = true
 """))
     assert sf.parameters == {"intrusion.toepan.enabled": True, "intrusion.floorpan.enabled": True, "intrusion.floorpan.with_toepan": True,
-                             "intrusion.toepan.rearward_m": 0.17, "intrusion.toepan.rotation_deg": 5.0, "intrusion.toepan.shape": "smoothstep_c1"}
+                             "intrusion.toepan.rearward_m": 0.17, "intrusion.toepan.rotation_deg": 5.0, "intrusion.toepan.shape": "smoothstep_c1",
+                             "contact.corner_contact.enabled": True}
     assert sf.intrusion["source"] == "analytic" and sf.intrusion["floorpan"] is True
     none = load_scenario(write(tmp_path, _INTR_HEAD, "n.toml"))
     assert none.intrusion == {} and not any(k.startswith("intrusion.") for k in none.parameters)
@@ -157,6 +158,7 @@ cfc = 0
     assert intrusion_options(sf) == {"fmt": None, "channel": None, "curve": None, "vehicle": 1, "time_unit": "s", "unit": "cm", "cfc": None,
                                      "sign": "rearward_positive", "floorpan": False}
     assert not any(k.startswith("intrusion.") for k in sf.parameters)
+    assert sf.parameters == {"contact.corner_contact.enabled": True}  # intrusion switches the junction's corner contact on
 
 
 def test_intrusion_table_problems_are_reported_together_with_lines(tmp_path):
@@ -275,3 +277,13 @@ point_xy_m = [-0.08]
         assert str(p) in str(prob) and prob.line is not None
         if prob.key == "restraints.pretensioner.duration_s":
             assert "duration_s" in lines[prob.line - 1]
+
+
+def test_intrusion_switches_the_corner_contact_on_unless_told_not_to(tmp_path):
+    head = _INTR_HEAD + "[intrusion]\nsource = \"analytic\"\n"
+    assert load_scenario(write(tmp_path, head + "corner_contact = false\n", "a.toml")).parameters["contact.corner_contact.enabled"] is False
+    sf = load_scenario(write(tmp_path, head + '[parameters]\n"contact.corner_contact.enabled" = false\n', "b.toml"))
+    assert sf.parameters["contact.corner_contact.enabled"] is False and sf.intrusion["corner_contact"] is False
+    p = write(tmp_path, head + 'corner_contact = true\n[parameters]\n"contact.corner_contact.enabled" = false\n', "c.toml")
+    with pytest.raises(FootwellInputError, match=r"c.toml:9: intrusion.corner_contact: contact.corner_contact.enabled is set twice"):
+        load_scenario(p)

@@ -297,7 +297,8 @@ def test_intrusion_is_a_base_setting_and_factors_vary_it_by_name(tmp_path, model
 
     sf = load_study(write(tmp_path, INTRUSION_STUDY), model)
     assert sf.parameters == {"intrusion.toepan.enabled": True, "intrusion.floorpan.enabled": True,
-                             "intrusion.floorpan.with_toepan": True, "intrusion.toepan.duration_s": 0.05}
+                             "intrusion.floorpan.with_toepan": True, "intrusion.toepan.duration_s": 0.05,
+                             "contact.corner_contact.enabled": True}
     base = StudyBase.from_file(sf, model)
     assert base.model.params["intrusion"]["toepan"]["enabled"] and base.intrusion is None
     # intrusion acts in crashes only: every sample shares one braking optimum
@@ -310,7 +311,7 @@ def test_intrusion_is_a_base_setting_and_factors_vary_it_by_name(tmp_path, model
                                    f'source = "file"\nfile = "{ev5.as_posix()}"\nformat = "ev5"')
     text = text.replace('target = "intrusion.toepan.rearward_m"\nvalues = [0.0, 0.1]', 'target = "braking.heel_gap_m"\nvalues = [0.05]')
     sf2 = load_study(write(tmp_path, text, "f.toml"), model)
-    assert sf2.parameters == {} and sf2.intrusion["source"] == "file"
+    assert sf2.parameters == {"contact.corner_contact.enabled": True} and sf2.intrusion["source"] == "file"
     b2 = StudyBase.from_file(sf2, model)
     assert b2.intrusion is not None and abs(float(b2.intrusion.rearward_m.max()) - 0.13) < 0.01
 

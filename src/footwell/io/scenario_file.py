@@ -44,7 +44,9 @@
                       shape, shorthands for intrusion-file parameters (INTRUSION_KEYS; the file's
                       value where absent). file: file, format, channel (ISO-MME code or CSV
                       column), curve (EV5), vehicle, time_unit, unit (mm, cm, m, in), sign, cfc.
-                      floorpan = true moves the floorpan with the toepan (default false)
+                      floorpan = true moves the floorpan with the toepan (default false); corner_contact
+                      = false leaves the floorpan-toepan junction's corner contact off (default:
+                      on with intrusion, contact.corner_contact.enabled, docs/model.md section 5)
 
 Validated like the parameter files: every problem reported at once with file, line, key, value
 and what is allowed; unknown names get suggestions. Relative paths are relative to the file.
@@ -171,6 +173,8 @@ SCENARIO_SPEC = Spec(
             {
                 "source": Text(INTRUSION_SOURCES),
                 "floorpan": Flag(default=False),
+                # the junction's corner contact (contact.corner_contact), on with intrusion
+                "corner_contact": Flag(default=True),
                 **{k: _intrusion_field(k) for k in INTRUSION_KEYS},
                 "file": Text(default=""),
                 "format": Text(FORMATS + ("auto",), default="auto"),
@@ -441,7 +445,16 @@ def _intrusion(tab: dict | None, params: dict, path: Path, lines: dict, problems
     where = str(path)
     src = tab["source"]
     given = {k for k in tab if k in lines_keys(lines, "intrusion")} | {k for k in INTRUSION_KEYS if tab.get(k) not in (-1e30, "", None)}
-    out = {"source": src, "floorpan": bool(tab.get("floorpan", False))}
+    out = {"source": src, "floorpan": bool(tab.get("floorpan", False)), "corner_contact": bool(tab.get("corner_contact", True))}
+    # intrusion drives the heels into the floorpan-toepan junction, where the segments leave a
+    # gap: the corner contact closes it unless the table says corner_contact = false
+    if "contact.corner_contact.enabled" not in params:
+        params["contact.corner_contact.enabled"] = out["corner_contact"]
+    elif "corner_contact" in given:
+        problems.append(Problem(where, "contact.corner_contact.enabled is set twice: by [intrusion] corner_contact and in [parameters]; keep one",
+                                key="intrusion.corner_contact", line=lines.get("intrusion.corner_contact")))
+    else:
+        out["corner_contact"] = bool(params["contact.corner_contact.enabled"])
     if src == "analytic":
         for k in sorted(given & set(INTRUSION_FILE_KEYS)):
             problems.append(Problem(where, f"{k} is used by source = \"file\" only (analytic keys: {', '.join(INTRUSION_KEYS)})",
