@@ -284,37 +284,8 @@ def belt_options_loads(t, b, lx, ly, bx, by, blen, kb, rest, om, ovel, vv, inp, 
     d00 = -f_r * ex * ex
     d01 = -f_r * ex * ey
     d11 = -f_r * ey * ey
-    fx = f * ex
-    fy = f * ey
-    zx = -ly  # z x l
-    zy = lx
-    # K z x l - omega D l, D z x l
-    cax = k00 * zx + k01 * zy - om * (d00 * lx + d01 * ly)
-    cay = k10 * zx + k11 * zy - om * (d01 * lx + d11 * ly)
-    cbx = d00 * zx + d01 * zy
-    cby = d01 * zx + d11 * zy
-    a[_F] += fx
-    a[_F + 1] += fy
-    a[_W] += lx * fx + ly * fy
-    a[_SK] += k00
-    a[_SK + 1] += k01
-    a[_SK + 2] += k10
-    a[_SK + 3] += k11
-    a[_SD] += d00
-    a[_SD + 1] += d01
-    a[_SD + 2] += d01
-    a[_SD + 3] += d11
-    a[_A] += cax
-    a[_A + 1] += cay
-    a[_B] += cbx
-    a[_B + 1] += cby
-    # l x K and l x D (row vectors: l x column j)
-    a[_LK] += lx * k10 - ly * k00
-    a[_LK + 1] += lx * k11 - ly * k01
-    a[_LD] += lx * d01 - ly * d00
-    a[_LD + 1] += lx * d11 - ly * d01
-    a[_AM] += lx * cay - ly * cax
-    a[_BM] += lx * cby - ly * cbx
+    # D is symmetric here; the belt's anchor moves with the car without turning (W = 0)
+    add_point_load(a, lx, ly, f * ex, f * ey, k00, k01, k10, k11, d00, d01, d01, d11, om, 0.0)
 
 
 @njit_noalloc
