@@ -1,4 +1,4 @@
-"""footwell's speed, measured: `python benchmarks/run.py [--json FILE] [--repeats N]`.
+"""footwell's speed, measured: `python benchmarks/run.py [--json FILE] [--repeats N] [--only PART]`.
 
 Medians of several runs after a warm-up. The baseline (benchmarks/baseline_numpy.py: the same
 state derivative in plain NumPy, integrated by scipy.integrate.solve_ivp) is measured in the
@@ -109,29 +109,9 @@ def study_benchmarks(n_study: int = 200, n_scaling: int = 60) -> dict:
         out["study_projected_1000_samples_min"] = 1000 / out["study_samples_per_s"] / 60
 
         # a warm start: the braking problem's own parent's optimum, as the engine does it
-        # (study.solve_braking: the active-set Newton, else SLSQP from the neighbour, else cold)
-        from footwell.experiments.study import BrakingRecord, solve_braking
-
         df = res.frame
-        recs = {r["braking_key"]: r for r in df[df["crash"] == "MN"].to_dict("records")}
-        base = StudyBase.from_file(sf, model)
-        times, evals, active = [], [], 0
-        for i in range(1, min(21, len(plan.problems))):
-            key, _ = plan.problems[i]
-            parent = recs.get(plan.problems[plan.parents[i]][0])
-            if parent is None or parent["braking_status"] != "success":
-                continue
-            warm = BrakingRecord(parent["braking_key"], {mm: parent[f"braking_act_{mm}"] for mm in ("glutei", "hamstrings", "rectus_femoris", "vasti",
-                                 "gastrocnemius", "soleus")}, [], 0.0, 0.0, True, True, "", 0, None, None)
-            params, targets = plan.inputs[key]
-            t0 = time.perf_counter()
-            rec = solve_braking(base, params, targets, key, warm)
-            times.append(time.perf_counter() - t0)
-            evals.append(rec.evaluations)
-            active += rec.message.startswith("active-set")
-        out["braking_warm_start_s"] = float(np.median(times)) if times else None
-        out["braking_warm_start_evaluations_median"] = float(np.median(evals)) if evals else None
-        out["braking_warm_start_active_set_fraction"] = active / len(times) if times else None
+        recs = {r["braking_key"]: _record_from_row(r) for r in df[df["crash"] == "MN"].to_dict("records")}
+        out.update(_time_warm_starts(plan, StudyBase.from_file(sf, model), recs.get))
 
         # throughput on one and on two workers (same smaller study)
         small = load_study(STUDY_FILE, model).with_samples(n_scaling)
@@ -152,6 +132,63 @@ def study_benchmarks(n_study: int = 200, n_scaling: int = 60) -> dict:
     return out
 
 
+def _record_from_row(row: dict):
+    """A study row's braking optimum as the warm start of its children (activations only)."""
+    from footwell.experiments.study import BrakingRecord
+    from footwell.model.schema import MUSCLE_NAMES
+
+    return BrakingRecord(row["braking_key"], {m: row[f"braking_act_{m}"] for m in MUSCLE_NAMES}, [], 0.0, 0.0, True,
+                         row["braking_status"] == "success", "", 0, None, None)
+
+
+def _time_warm_starts(plan, base, record_of, n: int = 20, store: dict | None = None) -> dict:
+    """Braking problems 1..n of a planned study, each warm-started from its own parent's optimum
+    (and its parent's ancestors') as the engine does it (study.solve_braking): the median time and simulations, and the share
+    the active-set Newton served. ``record_of(key)``: the parent's BrakingRecord (None: not
+    solved, skipped); ``store``: where each answer goes (so that later problems can start from it)."""
+    from footwell.experiments.study import solve_braking, warm_chain
+
+    times, evals, active = [], [], 0
+    for i in range(1, min(n + 1, len(plan.problems))):
+        key, _ = plan.problems[i]
+        warm, *ancestors = [record_of(plan.problems[j][0]) for j in warm_chain(plan.parents, i)]
+        if warm is None or not warm.success:
+            continue
+        params, targets = plan.inputs[key]
+        t0 = time.perf_counter()
+        rec = solve_braking(base, params, targets, key, warm, *ancestors)
+        times.append(time.perf_counter() - t0)
+        evals.append(rec.evaluations)
+        active += rec.message.startswith("active-set")
+        if store is not None:
+            store[key] = rec
+    return {"braking_warm_start_s": float(np.median(times)) if times else None,
+            "braking_warm_start_evaluations_median": float(np.median(evals)) if evals else None,
+            "braking_warm_start_active_set_fraction": active / len(times) if times else None,
+            "braking_warm_start_evaluations": evals, "braking_warm_start_times_s": times}
+
+
+def warm_start_benchmark(n_study: int = 200) -> dict:
+    """The `braking_warm_start_*` keys alone (``--only warm-start``: about 20 s instead of the
+    studies' 6 minutes). The first braking problems of the same design are solved in order in
+    this process, problem 0 cold and untimed, every later one from its parent's answer (parents
+    come earlier). The engine's answers do not depend on where a problem is solved, so each
+    parent's record is the one the full study run gives it, and the figures are the same."""
+    from footwell.experiments.study import StudyBase, plan_study, solve_braking
+    from footwell.experiments.uncertainty import STUDY_FILE
+    from footwell.io.study_file import load_study
+    from footwell.model.model import load_model
+
+    model = load_model()
+    with tempfile.TemporaryDirectory() as tmp:
+        sf = load_study(STUDY_FILE, model).with_samples(n_study)
+        plan = plan_study(sf, model, Path(tmp), False, None, True)
+    base = StudyBase.from_file(sf, model)
+    first = plan.problems[0][0]
+    recs = {first: solve_braking(base, *plan.inputs[first], first, None)}
+    return _time_warm_starts(plan, base, recs.get, store=recs)
+
+
 def run_cli(args, cache_dir, out_dir):
     env = dict(os.environ, NUMBA_CACHE_DIR=str(cache_dir))
     t0 = time.perf_counter()
@@ -168,7 +205,12 @@ def main(argv=None):
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--skip-cli", action="store_true", help="skip the end-to-end reproduce timings")
     ap.add_argument("--skip-studies", action="store_true", help="skip the study-engine measurements (about 6 minutes)")
+    ap.add_argument("--only", choices=("warm-start", "studies"),
+                    help="measure only this part: the warm-started braking optimisations (about 20 s), or every study-engine figure")
     args = ap.parse_args(argv)
+    if args.only:
+        res = warm_start_benchmark() if args.only == "warm-start" else study_benchmarks()
+        return _report(res, args.json)
 
     t0 = time.perf_counter()
     subprocess.run([sys.executable, "-c", "import footwell"], check=True)
@@ -240,6 +282,10 @@ def main(argv=None):
         "braking": {"method": BRAKING_SOLVER.method, "rtol": BRAKING_SOLVER.rtol, "atol": BRAKING_SOLVER.atol, "jacobian_reuse": BRAKING_SOLVER.jacobian_reuse},
         "baseline": "scipy.integrate.solve_ivp RK45 on benchmarks/baseline_numpy.py, same rtol, atol and max step",
     }
+    return _report(res, args.json)
+
+
+def _report(res: dict, json_file: str | None) -> int:
     print(f"{'key':28s} {'value':>12s}   target")
     for k, v in res.items():
         if isinstance(v, (dict, list)):
@@ -250,8 +296,8 @@ def main(argv=None):
             ok = v <= tgt[1] if tgt[0] == "<=" else v >= tgt[1]
             mark = f"{tgt[0]} {tgt[1]}  {'met' if ok else 'MISSED'}"
         print(f"{k:28s} {v:12.3f}   {mark}" if isinstance(v, float) else f"{k:28s} {v!s:>12s}   {mark}")
-    if args.json:
-        Path(args.json).write_text(json.dumps(res, indent=2) + "\n")
+    if json_file:
+        Path(json_file).write_text(json.dumps(res, indent=2) + "\n")
     return 0
 
 

@@ -38,18 +38,105 @@ def test_the_braking_state_reports_the_forefoot_clearance(model):
 def test_the_active_set_warm_start_finds_slsqps_optimum_in_a_few_simulations(model):
     """From the default optimum (vasti and soleus), the optimum of a slightly different interior
     by Newton on the two targets in the same two muscles, KKT-checked: the same activations as
-    a cold SLSQP run to 2e-3, the targets met more tightly, in under 20 simulations; and no
-    answer (None, so the caller runs SLSQP) when the neighbour's active set has three muscles."""
+    a cold SLSQP run to 2e-3, the targets met more tightly, in at most 13 simulations (Broyden
+    updates instead of differences after the first step); from a neighbour with a third active
+    muscle, the same optimum on its two most activated muscles; and no answer (None, so the
+    caller runs SLSQP) when the neighbour has a single active muscle."""
     from footwell.experiments.braking import optimise_active_set, optimise_gradient
     from footwell.experiments.reproduce import GRADIENT_START
     from footwell.experiments.run_scenario import braking_optimum
 
     base = braking_optimum(model).activations
-    m = model.with_overrides({"vehicle.toepan.angle_deg": 45.6, "vehicle.seat_pan.angle_deg": 12.7})
+    m = model.with_overrides(INTERIOR)
     warm = optimise_active_set(m, T, base)
     cold = optimise_gradient(m, T, start=GRADIENT_START)
-    assert warm is not None and warm.success and warm.evaluations < 20
+    assert warm is not None and warm.success and warm.evaluations <= 13
     for k in base:
         assert abs(warm.activations[k] - cold.activations[k]) < 2e-3, k
     assert abs(warm.evaluation.forefoot_force_N - 400.0) < 1e-2 and abs(warm.evaluation.heel_gap_m - 0.05) < 1e-6
-    assert optimise_active_set(m, T, {**base, "glutei": 0.05}) is None
+    three = optimise_active_set(m, T, {**base, "glutei": 0.05})
+    assert three is not None and three.activations == pytest.approx(warm.activations, abs=1e-9)
+    assert optimise_active_set(m, T, {**base, "vasti": 0.0}) is None
+
+
+INTERIOR = {"vehicle.toepan.angle_deg": 45.6, "vehicle.seat_pan.angle_deg": 12.7}
+
+
+def test_the_warm_active_set_is_the_neighbours_two_or_its_two_most_activated_muscles():
+    from footwell.experiments.braking import warm_active_set
+    from footwell.model.schema import MUSCLE_NAMES
+
+    z = dict.fromkeys(MUSCLE_NAMES, 0.0)
+    V, S = MUSCLE_NAMES.index("vasti"), MUSCLE_NAMES.index("soleus")
+    assert warm_active_set({**z, "vasti": 0.3, "soleus": 0.2}) == [V, S]
+    assert warm_active_set({**z, "glutei": 0.09, "hamstrings": 0.08, "vasti": 0.28, "soleus": 0.22}) == [V, S]
+    assert warm_active_set({**z, "glutei": 0.4, "vasti": 0.16, "soleus": 0.3}) == [MUSCLE_NAMES.index("glutei"), S]
+    assert warm_active_set({**z, "vasti": 0.3, "soleus": 5e-5}) is None  # below 1e-4 counts as inactive
+    assert warm_active_set({**z, "vasti": 0.2, "soleus": 0.2, "gastrocnemius": 0.2}) == [V, MUSCLE_NAMES.index("gastrocnemius")]  # ties: first
+
+
+def test_the_active_set_newton_comes_back_to_the_toepan_from_a_start_that_lifts_the_foot_off(model):
+    """Activations whose braking simulation ends with the forefoot off the toepan (no pedal
+    force): the damped Newton steps on the clearance continuation bring it back and find the
+    same optimum as from a pressing start."""
+    from footwell.experiments.braking import optimise_active_set, simulate_braking
+    from footwell.model.schema import MUSCLE_NAMES
+    from footwell.simulation import design_state
+
+    m = model.with_overrides(INTERIOR)
+    z = dict.fromkeys(MUSCLE_NAMES, 0.0)
+    lifted = {**z, "vasti": 0.33, "soleus": 0.15}
+    assert simulate_braking(m, np.array(list(lifted.values())), design_state(m), T).forefoot_force_N == 0.0
+    a = optimise_active_set(m, T, lifted)
+    b = optimise_active_set(m, T, {**z, "vasti": 0.30, "soleus": 0.17})
+    assert a is not None and b is not None and a.evaluations <= 16
+    assert a.activations == pytest.approx(b.activations, abs=1e-5)
+
+
+def test_the_active_set_warm_start_tries_further_neighbours(model):
+    """A start from which Newton cannot reach the toepan: the same two muscles again from a
+    further neighbour's values; an active set whose KKT check failed at a pressing foot is not
+    tried again; the reasons are reported."""
+    from footwell.experiments.braking import optimise_active_set
+    from footwell.model.schema import MUSCLE_NAMES
+
+    m = model.with_overrides(INTERIOR)
+    z = dict.fromkeys(MUSCLE_NAMES, 0.0)
+    stuck, good = {**z, "vasti": 0.32, "soleus": 0.16}, {**z, "vasti": 0.30, "soleus": 0.17}
+    why: list = []
+    assert optimise_active_set(m, T, stuck, reasons=why) is None and "no step reduces the residual" in why[0]
+    why = []
+    o = optimise_active_set(m, T, stuck, others=(good,), reasons=why)
+    assert o is not None and o.success and "neighbour 2" in o.message and len(why) == 1
+    assert o.activations == pytest.approx(optimise_active_set(m, T, good).activations, abs=1e-5)
+    wrong = {**z, "vasti": 0.28, "gastrocnemius": 0.2}  # the optimum needs the soleus
+    why = []
+    assert optimise_active_set(m, T, wrong, others=({**wrong, "vasti": 0.27},), reasons=why) is None
+    assert len(why) == 1 and "KKT: raising soleus pays" in why[0]
+
+
+def test_the_warm_start_and_its_fallbacks_share_and_count_their_simulations(model):
+    """study.solve_braking: when no active set works, SLSQP from the neighbour reuses the
+    simulations already run at the same activations, and the record counts every distinct
+    simulation of the problem, the failed attempt's included."""
+    from footwell.experiments import braking
+    from footwell.experiments.study import BrakingRecord, StudyBase, solve_braking
+    from footwell.model.schema import MUSCLE_NAMES
+
+    calls = []
+    orig = braking.simulate_braking
+
+    def counting(model, activations, *args, **kw):
+        calls.append(tuple(activations))
+        return orig(model, activations, *args, **kw)
+
+    base = StudyBase(model, {}, {}, {}, {"forefoot_force_N": 400.0, "heel_gap_m": 0.05}, ("MN",), {}, {}, False)
+    acts = {**dict.fromkeys(MUSCLE_NAMES, 0.0), "vasti": 0.28, "gastrocnemius": 0.2}
+    warm = BrakingRecord("parent", acts, [], 400.0, 0.05, True, True, "", 0, None, None)
+    braking.simulate_braking = counting
+    try:
+        rec = solve_braking(base, dict(INTERIOR), {}, "child", warm)
+    finally:
+        braking.simulate_braking = orig
+    assert rec.success and rec.message.startswith("warm active set (vasti, gastrocnemius) failed: KKT")
+    assert rec.evaluations == len(calls) and len(set(calls)) == len(calls)  # nothing simulated twice

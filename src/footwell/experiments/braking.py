@@ -20,6 +20,9 @@ Two routes minimise sum(a) subject to F_FF = 400 N, heel gap = 5 cm and steadine
   a gradient polish of the constraints;
 * ``gradient`` (the default, faster): SLSQP with finite-difference derivatives of the same
   simulations, computed in parallel threads (the compiled simulation releases the GIL).
+
+Studies warm-start each optimisation from neighbouring optima (:func:`optimise_active_set`:
+damped Newton on the two targets in two active muscles, KKT-checked), with SLSQP as the fallback.
 """
 
 from __future__ import annotations
@@ -145,9 +148,10 @@ class BrakingOptimum:
 class _Evaluator:
     """Caches braking simulations by activation vector and counts them."""
 
-    def __init__(self, model, x0, targets, solver, threads: int):
+    def __init__(self, model, x0, targets, solver, threads: int, cache: dict | None = None):
         self.model, self.x0, self.targets, self.solver = model, x0, targets, solver
-        self.cache: dict[tuple, BrakingEvaluation] = {}
+        # a cache shared by several optimisations of the same problem (same model, x0, targets and solver)
+        self.cache: dict[tuple, BrakingEvaluation] = {} if cache is None else cache
         self.count = 0
         self.pool = ThreadPoolExecutor(max_workers=threads) if threads > 1 else None
 
@@ -181,19 +185,22 @@ def _constraint_vectors(ev: BrakingEvaluation, targets: BrakingTargets) -> tuple
 
 def optimise_gradient(model, targets: BrakingTargets = BrakingTargets(), x0=None, start=None,
                       solver: SolverOptions = BRAKING_SOLVER, threads: int = 2, max_iter: int = 60,
-                      fd_step: float = 1e-4, progress=None, stall_tol: float = 1e-5, stall_iterations: int = 3) -> BrakingOptimum:
+                      fd_step: float = 1e-4, progress=None, stall_tol: float = 1e-5, stall_iterations: int = 3,
+                      cache: dict | None = None) -> BrakingOptimum:
     """SLSQP on sum(a) with the braking constraints; derivatives by parallel finite differences.
 
     Stops early when the iterates are feasible and the best feasible sum of activations has not
     improved by ``stall_tol`` over ``stall_iterations`` iterations: where the steadiness
     constraint is active (a non-smooth maximum over joints and times) SLSQP otherwise creeps on
     in the fifth decimal for hundreds of simulations. The answer is the best feasible iterate.
-    ``start``: the first guess (a neighbouring optimum warm-starts it)."""
+    ``start``: the first guess (a neighbouring optimum warm-starts it). ``cache``: simulations
+    already run on the same problem (a dict shared with :func:`optimise_active_set`), reused
+    where SLSQP asks for the same activations; only new simulations are counted."""
     from scipy.optimize import minimize
 
     x0 = design_state(model) if x0 is None else np.asarray(x0, float)
     start = np.array([0.1, 0.0, 0.0, 0.1, 0.2, 0.1]) if start is None else np.asarray(start, float)
-    ev = _Evaluator(model, x0, targets, solver, threads)
+    ev = _Evaluator(model, x0, targets, solver, threads, cache)
     t0 = time.perf_counter()
     jac_cache: dict = {}
 
@@ -255,82 +262,177 @@ def optimise_gradient(model, targets: BrakingTargets = BrakingTargets(), x0=None
                           bool(ok), msg, None, x0)
 
 
+def warm_active_set(neighbour: dict) -> list[int] | None:
+    """The two muscles a warm start tries as the active set, from a neighbouring optimum: its
+    active muscles (activation above 1e-4) when there are two, as many as there are equality
+    targets; when there are more (the steadiness constraint was active there, and hip muscles
+    helped), its two most activated ones, which are those the two targets need most (ties to
+    the first in MUSCLE_NAMES). None when fewer than two are active."""
+    acts = [float(neighbour.get(m, 0.0)) for m in MUSCLE_NAMES]
+    active = [i for i, v in enumerate(acts) if v > 1e-4]
+    if len(active) < 2:
+        return None
+    if len(active) > 2:
+        active = sorted(sorted(active, key=lambda i: -acts[i])[:2])
+    return active
+
+
 def optimise_active_set(model, targets: BrakingTargets, neighbour: dict, x0=None, solver: SolverOptions = BRAKING_SOLVER,
-                        threads: int = 1, fd_step: float = 1e-4, max_newton: int = 8) -> BrakingOptimum | None:
-    """The braking optimum near a neighbour's, on the neighbour's active set (a warm start for
+                        threads: int = 1, fd_step: float = 1e-4, max_newton: int = 12, max_step: float = 0.05,
+                        max_lift_offs: int = 2, cache: dict | None = None, others: tuple = (), max_attempts: int = 2,
+                        reasons: list | None = None) -> BrakingOptimum | None:
+    """The braking optimum near a neighbour's, on two active muscles (a warm start for
     studies). Returns None when it does not apply or does not succeed; the caller then runs SLSQP.
 
-    When the neighbour's optimum uses exactly two muscles, as many as there are equality
-    targets (pedal force and heel gap), the minimal-sum optimum on the same active set is the
-    solution of the two targets in those two activations: Newton's method on them, with the
-    2 x 2 Jacobian by forward differences (two simulations per iteration). At the solution the
-    Karush-Kuhn-Tucker conditions are checked with the other four muscles' finite-difference
-    derivatives: the multipliers lambda of 1 = lambda^T dc/da_A, and a non-negative reduced cost
-    1 - lambda^T dc/da_j for every inactive muscle j (raising it from zero must not pay), plus
-    the steadiness margin SLSQP keeps. So the answer is the KKT point SLSQP converges to, in
-    about 14 simulations instead of 40-70."""
-    names = MUSCLE_NAMES
-    active = [i for i, m in enumerate(names) if neighbour.get(m, 0.0) > 1e-4]
-    if len(active) != 2:
-        return None
+    Each candidate active set is :func:`warm_active_set`'s of a neighbouring optimum:
+    ``neighbour``'s first, then those of ``others`` (further neighbours, nearest first), at most
+    ``max_attempts`` in all. Two muscles already tried are tried again from another neighbour's
+    values only if the forefoot never reached the toepan from the first. With exactly
+    two muscles, as many as there are equality targets (pedal force and heel gap), the
+    minimal-sum optimum on that active set is the solution of the two targets in those two
+    activations, started from that neighbour's values of them (the other four at zero). It is
+    found by a damped Newton method:
+
+    * the 2 x 2 Jacobian by forward differences (two simulations) at the start, then updated by
+      Broyden's secant rule from each step (no simulation), and again by differences after a
+      step that did not reduce the residual or that put the forefoot on or off the toepan;
+    * steps at most ``max_step`` in any activation, halved until the residual's norm decreases
+      (one simulation per trial);
+    * it gives up after ``max_lift_offs`` trial points from a pressing foot have lifted the
+      forefoot off the toepan: then the two muscles cannot reach the targets there (in the
+      paper-uncertainty study SLSQP's optimum then nearly always used a hip muscle as well),
+      and SLSQP's fallback is cheaper than searching on.
+
+    At the solution the Karush-Kuhn-Tucker conditions are checked with all six muscles'
+    finite-difference derivatives there (six simulations): the multipliers lambda of
+    1 = lambda^T dc/da_A, and a non-negative reduced cost 1 - lambda^T dc/da_j for every inactive
+    muscle j (raising it from zero must not pay), plus the steadiness margin SLSQP keeps. So the
+    answer is the KKT point SLSQP converges to, in 11-16 simulations instead of 40-70.
+
+    ``cache``: a dict of simulations shared with the fallback (:func:`optimise_gradient`);
+    ``reasons``: a list to which the reason each candidate failed is appended. The evaluations
+    reported count every candidate's simulations."""
     x0 = design_state(model) if x0 is None else np.asarray(x0, float)
-    ev = _Evaluator(model, x0, targets, solver, threads)
+    ev = _Evaluator(model, x0, targets, solver, threads, cache)
     t0 = time.perf_counter()
+    pressed: dict = {}  # active sets tried -> whether the foot pressed on the toepan at some iterate
+    attempts = 0
     try:
-        a = np.zeros(NMUS)
-        for i in active:
-            a[i] = neighbour[names[i]]
-        converged = False
-        for _ in range(max_newton):
-            base = ev(a)
-            if not base.ok:
-                return None
-            r = base.residuals(targets)
-            if abs(r[0]) * targets.forefoot_force_N < 1e-3 and abs(r[1]) * targets.heel_gap_m < 1e-7:
-                converged = True
-                break
-            pts = []
-            for i in active:
-                p = a.copy()
-                p[i] += fd_step if p[i] + fd_step <= 1.0 else -fd_step
-                pts.append(p)
-            res = ev.many(pts)
-            J = np.array([(res[k].residuals(targets) - r) / (pts[k][i] - a[i]) for k, i in enumerate(active)]).T
-            try:
-                step = np.linalg.solve(J, -r)
-            except np.linalg.LinAlgError:
-                return None
-            a_new = a.copy()
-            for k, i in enumerate(active):
-                a_new[i] += step[k]
-            if np.any(a_new < 0.0) or np.any(a_new > 1.0):
-                return None
-            a = a_new
-        if not converged:
-            return None
-        best = ev(a)
-        eq0, ineq0 = _constraint_vectors(best, targets)
-        if not _feasible(best, targets) or ineq0[0] < 0.0:
-            return None
-        # KKT: derivatives of the two targets in every activation at the solution
+        for k, nb in enumerate((neighbour, *others)):
+            pair = warm_active_set(nb) if nb is not None else None
+            if pair is None or pressed.get(tuple(pair), False) or attempts >= max_attempts:
+                continue
+            attempts += 1
+            a, e, why, on = _active_set_newton(ev, targets, pair, nb, fd_step, max_newton, max_step, max_lift_offs)
+            pressed[tuple(pair)] = on
+            names = ", ".join(MUSCLE_NAMES[i] for i in pair)
+            if why is None:
+                src = "a neighbour's optimum" if k == 0 else f"neighbour {k + 1}'s optimum"
+                msg = f"active-set Newton from {src} ({names}); KKT conditions hold"
+                return BrakingOptimum("active set", dict(zip(MUSCLE_NAMES, map(float, a))), e, ev.count, time.perf_counter() - t0, True, msg,
+                                      None, x0)
+            if reasons is not None:
+                reasons.append(f"warm active set ({names}) failed: {why}")
+    finally:
+        ev.close()
+    if not attempts and reasons is not None:
+        reasons.append("no neighbour with two or more active muscles")
+    return None
+
+
+def _active_set_newton(ev: _Evaluator, targets: BrakingTargets, active: list, neighbour: dict, fd_step: float, max_newton: int,
+                       max_step: float, max_lift_offs: int) -> tuple[np.ndarray, BrakingEvaluation | None, str | None, bool]:
+    """optimise_active_set on one active set: (activations, their evaluation, None, True) at a
+    KKT point, else (last activations, None, why not, whether the forefoot pressed on the toepan
+    at some iterate)."""
+
+    def converged(r):
+        return abs(r[0]) * targets.forefoot_force_N < 1e-3 and abs(r[1]) * targets.heel_gap_m < 1e-7
+
+    def fd_columns(a, r, cols):
         pts = []
-        for i in range(NMUS):
+        for i in cols:
             p = a.copy()
             p[i] += fd_step if p[i] + fd_step <= 1.0 else -fd_step
             pts.append(p)
         res = ev.many(pts)
-        G = np.array([(res[i].residuals(targets) - eq0) / (pts[i][i] - a[i]) for i in range(NMUS)]).T  # (2, 6)
+        if not all(x.ok for x in res):
+            return None
+        return np.array([(res[k].residuals(targets) - r) / (pts[k][i] - a[i]) for k, i in enumerate(cols)]).T
+
+    a = np.zeros(NMUS)
+    for i in active:
+        a[i] = neighbour[MUSCLE_NAMES[i]]
+    e = ev(a)
+    if not e.ok:
+        return a, None, f"the simulation failed ({e.message})", False
+    on = e.forefoot_force_N > 0.0
+    r = e.residuals(targets)
+    J = None  # the 2 x 2 Jacobian of the residuals in the two activations
+    lift_offs = 0
+    for _ in range(max_newton):
+        if converged(r):
+            break
+        fresh = J is None
+        if fresh:
+            J = fd_columns(a, r, active)
+            if J is None:
+                return a, None, "a simulation failed", on
         try:
-            lam = np.linalg.solve(G[:, active].T, np.ones(2))
+            step = np.linalg.solve(J, -r)
         except np.linalg.LinAlgError:
-            return None
-        inactive = [j for j in range(NMUS) if j not in active]
-        if any(1.0 - lam @ G[:, j] < -1e-6 for j in inactive):
-            return None
-    finally:
-        ev.close()
-    msg = f"active-set Newton from a neighbour's optimum ({', '.join(names[i] for i in active)}); KKT conditions hold"
-    return BrakingOptimum("active set", dict(zip(MUSCLE_NAMES, map(float, a))), best, ev.count, time.perf_counter() - t0, True, msg, None, x0)
+            return a, None, "singular Jacobian", on
+        if not np.all(np.isfinite(step)):
+            return a, None, "singular Jacobian", on
+        scale = min(1.0, max_step / max(float(np.abs(step).max()), 1e-300))
+        accepted = False
+        for _halving in range(5):
+            trial = a.copy()
+            trial[active] += scale * step
+            scale /= 2.0
+            if np.any(trial < 0.0) or np.any(trial > 1.0):
+                continue
+            et = ev(trial)
+            if not et.ok:
+                continue
+            rt = et.residuals(targets)
+            if np.linalg.norm(rt) < np.linalg.norm(r):
+                accepted = True
+                break
+            if e.forefoot_force_N > 0.0 and et.forefoot_force_N <= 0.0:
+                lift_offs += 1
+                if lift_offs >= max_lift_offs:
+                    return a, None, f"the forefoot lifts off the toepan (F_FF = {e.forefoot_force_N:.1f} N, heel gap {100 * e.heel_gap_m:.2f} cm)", on
+        if not accepted:
+            if fresh:  # not even along a fresh Newton direction
+                return a, None, "no step reduces the residual", on
+            J = None  # the secant Jacobian misled: differences again from here
+            continue
+        s = trial[active] - a[active]
+        if (e.forefoot_force_N > 0.0) != (et.forefoot_force_N > 0.0):
+            J = None  # onto or off the toepan: the residual's slope changes
+        elif np.abs(s).max() >= fd_step:  # (a shorter secant would be mostly the simulations' noise)
+            J = J + np.outer((rt - r) - J @ s, s) / (s @ s)
+        a, e, r = trial, et, rt
+        on = on or e.forefoot_force_N > 0.0
+    else:
+        return a, None, f"no convergence in {max_newton} Newton steps", on
+    eq0, ineq0 = _constraint_vectors(e, targets)
+    if not _feasible(e, targets) or ineq0[0] < 0.0:
+        return a, None, (f"not steady with SLSQP's 10 % margin (joint speed {e.max_joint_speed:.4f}, CE speed "
+                         f"{e.max_ce_speed:.4f})"), on
+    # KKT: derivatives of the two targets in every activation at the solution
+    G = fd_columns(a, eq0, range(NMUS))  # (2, 6)
+    if G is None:
+        return a, None, "a simulation failed", on
+    try:
+        lam = np.linalg.solve(G[:, active].T, np.ones(2))
+    except np.linalg.LinAlgError:
+        return a, None, "singular Jacobian at the solution", on
+    for j in range(NMUS):
+        if j not in active and 1.0 - lam @ G[:, j] < -1e-6:
+            return a, None, f"KKT: raising {MUSCLE_NAMES[j]} pays (reduced cost {1.0 - lam @ G[:, j]:.3g})", on
+    return a, e, None, True
 
 
 def _feasible(e: BrakingEvaluation, t: BrakingTargets) -> bool:

@@ -13,9 +13,11 @@ worker process per core) by default, or any cluster by its scheduler's address.
   crashes do not touch it. The braking-relevant inputs are hashed, and each distinct hash is
   one braking task shared by every sample that has it (persisted in DIR/braking/).
 - **Warm starts, deterministically.** Braking problem k (in order of first use) starts from the
-  optimum of the nearest earlier problem, in the braking factors' values normalised by their
-  ranges; problem 0 starts cold. The parent is fixed by the design alone, so the answers do not
-  depend on the number of workers or on which task finished first.
+  optimum of the nearest earlier problem (its parent), in the braking factors' values
+  normalised by their ranges; problem 0 starts cold. When the parent's active muscles do not
+  work, it tries those of the parent's own parent and grandparent (its warm chain, solved
+  before the parent, so no task waits longer). Parents and chains are fixed by the design
+  alone, so the answers do not depend on the number of workers or on which task finished first.
 - **Samples.** One task per sample runs its crashes and returns one row per crash. A failed
   sample never stops the study: its rows carry status ``failed`` (the model reported a
   failure, e.g. no braking optimum) or ``error`` (an exception), with the reason.
@@ -57,6 +59,9 @@ STATUS_ORDER = ("success", "failed", "error")
 #: SLSQP iterations a warm-started braking optimisation gets before it starts again cold (a warm
 #: start that converges takes 3-6)
 WARM_MAX_ITER = 20
+#: ancestors of a braking problem (its parent's parent, and so on) whose optima it may try, after
+#: its parent's, as active sets (all are solved before the parent, so they add no waiting)
+WARM_ANCESTORS = 2
 
 
 # ---------------------------------------------------------------------------- the base
@@ -153,14 +158,16 @@ def known_from_optimum(sf: StudyFile, model, opt) -> dict:
     return {key: record_from_optimum(key, opt)}
 
 
-def solve_braking(base: StudyBase, params: dict, targets: dict, key: str, warm: "BrakingRecord | None") -> BrakingRecord:
+def solve_braking(base: StudyBase, params: dict, targets: dict, key: str, warm: "BrakingRecord | None", *ancestors: "BrakingRecord | None") -> BrakingRecord:
     """The braking optimisation of one braking input (one thread), warm-started from a
-    neighbouring optimum when ``warm`` is given: first on the neighbour's active set
-    (braking.optimise_active_set: Newton on the two targets, KKT checked), else SLSQP from the
-    neighbour's activations; if the warm start does not meet the
-    constraints within WARM_MAX_ITER iterations, it starts again from the cold start (every
-    muscle at 10 %), so a neighbour can only speed a problem up. Never raises: a failure is a
-    record."""
+    neighbouring optimum when ``warm`` is given: first on two active muscles taken from the
+    neighbour, or else from its ``ancestors`` (the warm-start chain above it, nearest first;
+    braking.optimise_active_set: damped Newton on the two targets, KKT checked), else SLSQP
+    from the neighbour's activations; if the warm start does not meet the constraints within
+    WARM_MAX_ITER iterations, it starts again from the cold start (every muscle at 10 %), so a
+    neighbour can only speed a problem up. The attempts share one cache of simulations, and
+    ``evaluations`` counts every distinct simulation run, the failed attempts' included. Never
+    raises: a failure is a record."""
     from footwell.experiments.braking import BrakingTargets, optimise_active_set, optimise_gradient
     from footwell.experiments.reproduce import GRADIENT_START
 
@@ -170,19 +177,22 @@ def solve_braking(base: StudyBase, params: dict, targets: dict, key: str, warm: 
         bt = BrakingTargets(forefoot_force_N=float({**base.braking, **targets}["forefoot_force_N"]),
                             heel_gap_m=float({**base.braking, **targets}["heel_gap_m"]))
         warm_from = warm.key if warm is not None and warm.success else None
-        evaluations = 0
+        cache: dict = {}  # simulations of this problem, shared by the attempts
         note = ""
         if warm_from is not None:
-            opt = optimise_active_set(model, bt, warm.activations, threads=1)
-            if opt is None:  # not the neighbour's active set, or no KKT point on it
-                opt = optimise_gradient(model, bt, start=np.array([warm.activations[m] for m in MUSCLE_NAMES]), threads=1, max_iter=WARM_MAX_ITER)
-            evaluations += opt.evaluations
+            others = tuple(r.activations for r in ancestors if r is not None and r.success)
+            why: list = []
+            opt = optimise_active_set(model, bt, warm.activations, threads=1, cache=cache, others=others, reasons=why)
+            if opt is None:  # no KKT point on two muscles near the neighbours'
+                note = "; ".join(why) + "; " if why else ""
+                opt = optimise_gradient(model, bt, start=np.array([warm.activations[m] for m in MUSCLE_NAMES]), threads=1, max_iter=WARM_MAX_ITER,
+                                        cache=cache)
             if not opt.success:  # a neighbour's optimum can lead SLSQP astray: start again from scratch
-                note = f"warm start from {warm_from} failed ({opt.message}); "
+                note += f"warm start from {warm_from} failed ({opt.message}); "
                 warm_from = None
         if warm_from is None:
-            opt = optimise_gradient(model, bt, start=GRADIENT_START, threads=1)
-            evaluations += opt.evaluations
+            opt = optimise_gradient(model, bt, start=GRADIENT_START, threads=1, cache=cache)
+        evaluations = len(cache)
         e = opt.evaluation
         return BrakingRecord(key, {k: float(v) for k, v in opt.activations.items()}, [float(v) for v in e.end_state], float(e.forefoot_force_N),
                              float(e.heel_gap_m), bool(e.steady), bool(opt.success), note + opt.message, int(evaluations),
@@ -601,6 +611,33 @@ def warm_start_parents(problems: list[tuple[str, dict]], supports: dict) -> list
     return parents
 
 
+def warm_chain(parents: list, i: int, ancestors: int = WARM_ANCESTORS) -> list[int]:
+    """Braking problem i's warm-start parent, then up to ``ancestors`` of the parent's own
+    ancestors (its parent, and so on): the optima problem i may start from, nearest first."""
+    chain: list[int] = []
+    j = parents[i]
+    while j is not None and len(chain) < 1 + ancestors:
+        chain.append(j)
+        j = parents[j]
+    return chain
+
+
+def needed_braking(problems: list, parents: list, wanted: list, known) -> set:
+    """The braking problems (keys) to solve: every wanted one not ``known``, and every unknown
+    problem of their warm chains (:func:`warm_chain`), and of theirs. So every problem finds
+    the optima it may start from, and the same ones whether it runs in a first or a resumed run."""
+    index = {k: i for i, (k, _) in enumerate(problems)}
+    needed: set = set()
+    stack = list(wanted)
+    while stack:
+        k = stack.pop()
+        if k in needed or k in known:
+            continue
+        needed.add(k)
+        stack.extend(problems[j][0] for j in warm_chain(parents, index[k]))
+    return needed
+
+
 @dataclass
 class StudyPlan:
     """What a study will compute: its samples, those still to do, and the braking problems with
@@ -648,13 +685,7 @@ def plan_study(sf: StudyFile, model, run_path: Path, resume: bool, known_braking
     supports = {t: f.support(t) for f in sf.factors for t in f.targets
                 if (target_kind(t) == "param" and not t.startswith(NOT_BRAKING)) or target_kind(t) in ("braking", "occupant")}
     parents = warm_start_parents(problems, supports)
-    needed: set = set()
-    for smp in todo:  # every braking problem a remaining sample needs, and its unsolved ancestors
-        k = key_of.get(smp.sample_id)
-        while k is not None and k not in needed and k not in records:
-            needed.add(k)
-            par = parents[index[k]]
-            k = problems[par][0] if par is not None else None
+    needed = needed_braking(problems, parents, [key_of[smp.sample_id] for smp in todo if smp.sample_id in key_of], records)
     return StudyPlan(base, samples, todo, done_ids, problems, parents, inputs, key_of, records, needed)
 
 
@@ -731,13 +762,13 @@ def _execute(sf: StudyFile, plan: StudyPlan, client, run_path: Path, progress: b
         index = {k: i for i, (k, _) in enumerate(plan.problems)}
 
         def braking_future(k):
-            """The braking task of key k, submitted (after its warm-start parent) when first needed."""
+            """The braking task of key k, submitted (after its warm chain: parent and ancestors) when first needed."""
             if k in futures_b or k not in plan.needed:
                 return futures_b.get(k, records.get(k))
-            par = plan.parents[index[k]]
-            warm = braking_future(plan.problems[par][0]) if par is not None else None
+            chain = [braking_future(plan.problems[j][0]) for j in warm_chain(plan.parents, index[k])]  # parent first
             params, targets = plan.inputs[k]
-            futures_b[k] = client.submit(solve_braking, base_f, params, targets, k, warm, key=f"braking-{k}", pure=False)
+            futures_b[k] = client.submit(solve_braking, base_f, params, targets, k, chain[0] if chain else None, *chain[1:], key=f"braking-{k}",
+                                         pure=False)
             return futures_b[k]
 
         directory = str(sf.path.parent)
@@ -788,4 +819,4 @@ def _execute(sf: StudyFile, plan: StudyPlan, client, run_path: Path, progress: b
 
 
 __all__ = ["run_study", "plan_study", "StudyPlan", "run_sample", "solve_braking", "StudyBase", "BrakingRecord", "StudyResult", "connect", "braking_key",
-           "warm_start_parents", "table_schema", "sample_pulse"]
+           "warm_start_parents", "warm_chain", "needed_braking", "table_schema", "sample_pulse"]
