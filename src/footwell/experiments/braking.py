@@ -265,9 +265,9 @@ def optimise_gradient(model, targets: BrakingTargets = BrakingTargets(), x0=None
 def warm_active_set(neighbour: dict) -> list[int] | None:
     """The two muscles a warm start tries as the active set, from a neighbouring optimum: its
     active muscles (activation above 1e-4) when there are two, as many as there are equality
-    targets; when there are more (the steadiness constraint was active there, and hip muscles
-    helped), its two most activated ones, which are those the two targets need most (ties to
-    the first in MUSCLE_NAMES). None when fewer than two are active."""
+    targets; when there are more (a hip muscle or two helped there), its two most activated
+    ones, which are those the two targets need most (ties to the first in MUSCLE_NAMES). None
+    when fewer than two are active."""
     acts = [float(neighbour.get(m, 0.0)) for m in MUSCLE_NAMES]
     active = [i for i, v in enumerate(acts) if v > 1e-4]
     if len(active) < 2:
