@@ -73,7 +73,7 @@ def study_benchmarks(n_study: int = 200, n_scaling: int = 60) -> dict:
     and the serial parts (planning, merging, summary and figures)."""
     from distributed import Client, LocalCluster
 
-    from footwell.experiments.study import StudyBase, plan_study, run_study
+    from footwell.experiments.study import plan_study, run_study
     from footwell.experiments.uncertainty import STUDY_FILE
     from footwell.io.study_file import load_study
     from footwell.model.model import load_model
@@ -109,9 +109,7 @@ def study_benchmarks(n_study: int = 200, n_scaling: int = 60) -> dict:
         out["study_projected_1000_samples_min"] = 1000 / out["study_samples_per_s"] / 60
 
         # a warm start: the braking problem's own parent's optimum, as the engine does it
-        df = res.frame
-        recs = {r["braking_key"]: _record_from_row(r) for r in df[df["crash"] == "MN"].to_dict("records")}
-        out.update(_time_warm_starts(plan, StudyBase.from_file(sf, model), recs.get))
+        out.update(warm_start_benchmark(n_study))
 
         # throughput on one and on two workers (same smaller study)
         small = load_study(STUDY_FILE, model).with_samples(n_scaling)
@@ -130,15 +128,6 @@ def study_benchmarks(n_study: int = 200, n_scaling: int = 60) -> dict:
         n_tasks = 2 * n_study  # a braking and a sample task per sample
         out["dask_overhead_fraction"] = n_tasks * per_task / out["study_wall_s"]
     return out
-
-
-def _record_from_row(row: dict):
-    """A study row's braking optimum as the warm start of its children (activations only)."""
-    from footwell.experiments.study import BrakingRecord
-    from footwell.model.schema import MUSCLE_NAMES
-
-    return BrakingRecord(row["braking_key"], {m: row[f"braking_act_{m}"] for m in MUSCLE_NAMES}, [], 0.0, 0.0, True,
-                         row["braking_status"] == "success", "", 0, None, None)
 
 
 def _time_warm_starts(plan, base, record_of, n: int = 20, store: dict | None = None) -> dict:
@@ -169,11 +158,25 @@ def _time_warm_starts(plan, base, record_of, n: int = 20, store: dict | None = N
 
 
 def warm_start_benchmark(n_study: int = 200) -> dict:
-    """The `braking_warm_start_*` keys alone (``--only warm-start``: about 20 s instead of the
-    studies' 6 minutes). The first braking problems of the same design are solved in order in
-    this process, problem 0 cold and untimed, every later one from its parent's answer (parents
-    come earlier). The engine's answers do not depend on where a problem is solved, so each
-    parent's record is the one the full study run gives it, and the figures are the same."""
+    """The `braking_warm_start_*` keys (alone: ``--only warm-start``, about 25 s instead of the
+    studies' 6 minutes). The first braking problems of the paper-uncertainty design are solved
+    in order, problem 0 cold and untimed, every later one from its parent's answer and its
+    ancestors' (they come earlier), as study.solve_braking does it in the study.
+
+    It runs in a process with the environment dask's nanny gives every study worker
+    (``distributed.nanny.pre-spawn-environ``: single-threaded BLAS). SLSQP's path depends on
+    last bits that BLAS's threading changes (4e-15 in problem 0's optimum, and then 0.1 in
+    problem 7's), so only there is every parent's answer the one the study gives it."""
+    import dask
+    import distributed  # noqa: F401 (its configuration: the workers' environment)
+
+    env = {k: str(v) for k, v in dask.config.get("distributed.nanny.pre-spawn-environ").items()}
+    if any(os.environ.get(k) != v for k, v in env.items()):
+        with tempfile.TemporaryDirectory() as tmp:
+            f = Path(tmp) / "warm_start.json"
+            subprocess.run([sys.executable, str(Path(__file__).resolve()), "--only", "warm-start", "--samples", str(n_study), "--json", str(f)],
+                           env={**os.environ, **env}, check=True, capture_output=True, text=True)
+            return json.loads(f.read_text())
     from footwell.experiments.study import StudyBase, plan_study, solve_braking
     from footwell.experiments.uncertainty import STUDY_FILE
     from footwell.io.study_file import load_study
@@ -207,9 +210,10 @@ def main(argv=None):
     ap.add_argument("--skip-studies", action="store_true", help="skip the study-engine measurements (about 6 minutes)")
     ap.add_argument("--only", choices=("warm-start", "studies"),
                     help="measure only this part: the warm-started braking optimisations (about 20 s), or every study-engine figure")
+    ap.add_argument("--samples", type=int, default=200, help="the paper-uncertainty study's size for the study figures (default 200)")
     args = ap.parse_args(argv)
     if args.only:
-        res = warm_start_benchmark() if args.only == "warm-start" else study_benchmarks()
+        res = warm_start_benchmark(args.samples) if args.only == "warm-start" else study_benchmarks(args.samples)
         return _report(res, args.json)
 
     t0 = time.perf_counter()
@@ -274,7 +278,7 @@ def main(argv=None):
             res["reproduce_warm_s"], rss = run_cli(["reproduce"], cache, Path(tmp) / "warm")
             res["peak_rss_mb"] = rss
     if not args.skip_studies:
-        res.update(study_benchmarks())
+        res.update(study_benchmarks(args.samples))
     res["machine"] = {"python": platform.python_version(), "cpus": os.cpu_count(), "platform": platform.platform()}
     res["solvers"] = {
         "crash": {"method": CRASH_SOLVER.method, "pre_impact_method": CRASH_SOLVER.pre_impact_method, "rtol": CRASH_SOLVER.rtol, "atol": CRASH_SOLVER.atol, "max_step_s": CRASH_SOLVER.max_step_s,
