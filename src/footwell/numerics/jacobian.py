@@ -230,7 +230,7 @@ def add_point_load(a, lx, ly, fx, fy, k00, k01, k10, k11, d00, d01, d10, d11, om
     a[_BM] += lx * cby - ly * cbx
 
 
-@njit_inline
+@njit_noalloc  # a call of its own: only the restraint options use it, and inlining it cost compile time
 def belt_options_loads(t, b, lx, ly, bx, by, blen, kb, rest, om, ovel, vv, inp, a):
     """Add belt b's force with the restraint options and its K, D to the HAT's accumulators ``a``.
 

@@ -446,7 +446,7 @@ def femur_outputs(m, qdd, cs, sn, origin, omega, ovel, com, com_bias, seg_f, pos
     out[_O_FEM + 2] = out[_O_FEM] + spanning
 
 
-@njit_inline
+@njit_noalloc  # a call of its own: only the restraint options use it, and inlining it cost compile time
 def belt_with_options(t, b, px, py, ax, ay, length, k, rest, origin, omega, ovel, vv, inp):
     """Tension (N) of belt b (0 lap, 1 shoulder) with the restraint options of ``inp``, and
     its current rest length (m). (px, py) is the attachment on the HAT, (ax, ay) the vector
