@@ -116,13 +116,63 @@ def corner_load(m, i, k, px, py, vx, vy, pose):
     return fn * nx + ft * ux, fn * ny + ft * uy, fn, d
 
 
+@njit_inline
+def point_load(m, i, px, py, vx, vy, pose):
+    """(fx, fy, fn, pen) of point i at (px, py) with velocity (vx, vy): the load summed over every
+    surface in its range and every corner of two of them (the plain per-point reference), its
+    normal part, and its deepest penetration, loaded or not (0: touching nothing)."""
+    frame = m.surf_frame
+    fx_sum = 0.0
+    fy_sum = 0.0
+    fn_sum = 0.0
+    deepest = 0.0
+    for j in range(m.cp_surf_lo[i], m.cp_surf_hi[i]):
+        ux = pose[j, 2]
+        uy = pose[j, 3]
+        rx = px - pose[j, 0]
+        ry = py - pose[j, 1]
+        along = rx * ux + ry * uy
+        if along < 0.0 or along > frame[j, 2]:
+            continue
+        nx = -uy
+        ny = ux
+        dist = rx * nx + ry * ny
+        if dist >= 0.0:
+            continue
+        pen = -dist
+        if pen > deepest:
+            deepest = pen
+        w = pose[j, 8]
+        rvx = vx - (pose[j, 6] - w * (py - pose[j, 5]))
+        rvy = vy - (pose[j, 7] + w * (px - pose[j, 4]))
+        fn = normal_force(m, i, pen, -(rvx * nx + rvy * ny))
+        if fn <= 0.0:
+            continue
+        ft = smooth_coulomb_friction(fn, rvx * ux + rvy * uy, m.mu, m.v_friction)
+        fx_sum += fn * nx + ft * ux
+        fy_sum += fn * ny + ft * uy
+        fn_sum += fn
+    for k in range(m.corners.shape[0]):
+        a = m.corners[k, 0]
+        b = m.corners[k, 1]
+        if a < m.cp_surf_lo[i] or a >= m.cp_surf_hi[i] or b < m.cp_surf_lo[i] or b >= m.cp_surf_hi[i]:
+            continue
+        fx, fy, fn, pen = corner_load(m, i, k, px, py, vx, vy, pose)
+        if pen > deepest:
+            deepest = pen
+        if fn <= 0.0:
+            continue
+        fx_sum += fx
+        fy_sum += fy
+        fn_sum += fn
+    return fx_sum, fy_sum, fn_sum, deepest
+
+
 @njit_noalloc
 def contact_loads_per_point(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, out, want_out, o_reg):
     """Add every contact point's load to seg_f and seg_mo. With ``want_out``, add each load to
     its region's (Fx, Fy, Fn) at out[o_reg + 3 r ...]. Returns the deepest foot and seat
     penetrations (m). Plain on purpose: the reference the grouped version is tested against."""
-    frame = m.surf_frame
-    fl = m.foot_law
     cp_seg = m.cp_seg
     cp_xy = m.cp_xy
     max_pen_foot = 0.0
@@ -131,71 +181,23 @@ def contact_loads_per_point(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo,
         s = cp_seg[i]
         px = origin[s, 0] + cs[s] * cp_xy[i, 0] - sn[s] * cp_xy[i, 1]
         py = origin[s, 1] + sn[s] * cp_xy[i, 0] + cs[s] * cp_xy[i, 1]
-        for j in range(m.cp_surf_lo[i], m.cp_surf_hi[i]):
-            ux = pose[j, 2]
-            uy = pose[j, 3]
-            rx = px - pose[j, 0]
-            ry = py - pose[j, 1]
-            along = rx * ux + ry * uy
-            if along < 0.0 or along > frame[j, 2]:
-                continue
-            nx = -uy
-            ny = ux
-            dist = rx * nx + ry * ny
-            if dist >= 0.0:
-                continue
-            pen = -dist
-            w = pose[j, 8]
-            rvx = ovel[s, 0] - omega[s] * (py - origin[s, 1]) - (pose[j, 6] - w * (py - pose[j, 5]))
-            rvy = ovel[s, 1] + omega[s] * (px - origin[s, 0]) - (pose[j, 7] + w * (px - pose[j, 4]))
-            pen_rate = -(rvx * nx + rvy * ny)
-            if m.cp_law[i] == LAW_FOOT:
-                fn = foot_contact_wright1998(pen, pen_rate, fl[0], fl[1], fl[2], fl[3], fl[4], fl[5])
-                if pen > max_pen_foot:
-                    max_pen_foot = pen
-            elif m.cp_law[i] == LAW_KNEE:
-                fn = knee_bolster_hunt_crossley(pen, pen_rate, m.cp_k[i], m.cp_c[i])
-                if pen > max_pen_seat:
-                    max_pen_seat = pen
-            else:
-                fn = linear_spring_damper(pen, pen_rate, m.cp_k[i], m.cp_c[i])
-                if pen > max_pen_seat:
-                    max_pen_seat = pen
-            if fn <= 0.0:
-                continue
-            ft = smooth_coulomb_friction(fn, rvx * ux + rvy * uy, m.mu, m.v_friction)
-            fx = fn * nx + ft * ux
-            fy = fn * ny + ft * uy
-            seg_f[s, 0] += fx
-            seg_f[s, 1] += fy
-            seg_mo[s] += px * fy - py * fx
-            if want_out:
-                r = m.cp_region[i]
-                out[o_reg + 3 * r] += fx
-                out[o_reg + 3 * r + 1] += fy
-                out[o_reg + 3 * r + 2] += fn
-        for k in range(m.corners.shape[0]):
-            a = m.corners[k, 0]
-            b = m.corners[k, 1]
-            if a < m.cp_surf_lo[i] or a >= m.cp_surf_hi[i] or b < m.cp_surf_lo[i] or b >= m.cp_surf_hi[i]:
-                continue
-            vx = ovel[s, 0] - omega[s] * (py - origin[s, 1])
-            vy = ovel[s, 1] + omega[s] * (px - origin[s, 0])
-            fx, fy, fn, pen = corner_load(m, i, k, px, py, vx, vy, pose)
-            if m.cp_law[i] == LAW_FOOT:
-                max_pen_foot = max(max_pen_foot, pen)
-            else:
-                max_pen_seat = max(max_pen_seat, pen)
-            if fn <= 0.0:
-                continue
-            seg_f[s, 0] += fx
-            seg_f[s, 1] += fy
-            seg_mo[s] += px * fy - py * fx
-            if want_out:
-                r = m.cp_region[i]
-                out[o_reg + 3 * r] += fx
-                out[o_reg + 3 * r + 1] += fy
-                out[o_reg + 3 * r + 2] += fn
+        vx = ovel[s, 0] - omega[s] * (py - origin[s, 1])
+        vy = ovel[s, 1] + omega[s] * (px - origin[s, 0])
+        fx, fy, fn, pen = point_load(m, i, px, py, vx, vy, pose)
+        if m.cp_law[i] == LAW_FOOT:
+            max_pen_foot = max(max_pen_foot, pen)
+        else:
+            max_pen_seat = max(max_pen_seat, pen)
+        if fn <= 0.0:
+            continue
+        seg_f[s, 0] += fx
+        seg_f[s, 1] += fy
+        seg_mo[s] += px * fy - py * fx
+        if want_out:
+            r = m.cp_region[i]
+            out[o_reg + 3 * r] += fx
+            out[o_reg + 3 * r + 1] += fy
+            out[o_reg + 3 * r + 2] += fn
     return max_pen_foot, max_pen_seat
 
 
@@ -401,8 +403,6 @@ def contact_force_distal_of(m, s, y_cut, cs, sn, origin, omega, ovel, pose):
     at the hip to minus its length at the knee). The same laws and friction as
     :func:`contact_loads_per_point`, point by point, corners included. Used for the femur load cell's output only
     (the state derivative does not call it)."""
-    frame = m.surf_frame
-    fl = m.foot_law
     cp_seg = m.cp_seg
     cp_xy = m.cp_xy
     fx_sum = 0.0
@@ -412,42 +412,9 @@ def contact_force_distal_of(m, s, y_cut, cs, sn, origin, omega, ovel, pose):
             continue
         px = origin[s, 0] + cs[s] * cp_xy[i, 0] - sn[s] * cp_xy[i, 1]
         py = origin[s, 1] + sn[s] * cp_xy[i, 0] + cs[s] * cp_xy[i, 1]
-        for j in range(m.cp_surf_lo[i], m.cp_surf_hi[i]):
-            ux = pose[j, 2]
-            uy = pose[j, 3]
-            rx = px - pose[j, 0]
-            ry = py - pose[j, 1]
-            along = rx * ux + ry * uy
-            if along < 0.0 or along > frame[j, 2]:
-                continue
-            nx = -uy
-            ny = ux
-            dist = rx * nx + ry * ny
-            if dist >= 0.0:
-                continue
-            w = pose[j, 8]
-            rvx = ovel[s, 0] - omega[s] * (py - origin[s, 1]) - (pose[j, 6] - w * (py - pose[j, 5]))
-            rvy = ovel[s, 1] + omega[s] * (px - origin[s, 0]) - (pose[j, 7] + w * (px - pose[j, 4]))
-            pen_rate = -(rvx * nx + rvy * ny)
-            if m.cp_law[i] == LAW_FOOT:
-                fn = foot_contact_wright1998(-dist, pen_rate, fl[0], fl[1], fl[2], fl[3], fl[4], fl[5])
-            elif m.cp_law[i] == LAW_KNEE:
-                fn = knee_bolster_hunt_crossley(-dist, pen_rate, m.cp_k[i], m.cp_c[i])
-            else:
-                fn = linear_spring_damper(-dist, pen_rate, m.cp_k[i], m.cp_c[i])
-            if fn <= 0.0:
-                continue
-            ft = smooth_coulomb_friction(fn, rvx * ux + rvy * uy, m.mu, m.v_friction)
-            fx_sum += fn * nx + ft * ux
-            fy_sum += fn * ny + ft * uy
-        for k in range(m.corners.shape[0]):
-            a = m.corners[k, 0]
-            b = m.corners[k, 1]
-            if a < m.cp_surf_lo[i] or a >= m.cp_surf_hi[i] or b < m.cp_surf_lo[i] or b >= m.cp_surf_hi[i]:
-                continue
-            vx = ovel[s, 0] - omega[s] * (py - origin[s, 1])
-            vy = ovel[s, 1] + omega[s] * (px - origin[s, 0])
-            fx, fy, _, _ = corner_load(m, i, k, px, py, vx, vy, pose)
-            fx_sum += fx
-            fy_sum += fy
+        vx = ovel[s, 0] - omega[s] * (py - origin[s, 1])
+        vy = ovel[s, 1] + omega[s] * (px - origin[s, 0])
+        fx, fy, _, _ = point_load(m, i, px, py, vx, vy, pose)
+        fx_sum += fx
+        fy_sum += fy
     return fx_sum, fy_sum
