@@ -119,9 +119,8 @@ from footwell.model.assembly import LAW_FOOT, LAW_KNEE
 from footwell.model.layout import NMUS, NQ, NX
 from footwell.numerics.compile import njit, njit_inline, njit_noalloc
 from footwell.numerics.contact_loads import corner_point
-from footwell.numerics.rhs import STATUS_OK, evaluate
+from footwell.numerics.rhs import STATUS_OK, belt_rest_length_now, evaluate
 from footwell.physics.activation_dynamics import activation_interval, activation_now
-from footwell.physics.contact_laws import pretensioner_pull_in
 from footwell.physics.muscle_hill_gerritsen1998 import ce_velocity
 from footwell.physics.passive_riener_edrich1999 import RAD2DEG
 from footwell.physics.skeleton_gait2d import IN_CHAIN, NSEG, PARENT, SEG_COORD
@@ -241,12 +240,7 @@ def belt_options_loads(t, b, lx, ly, bx, by, blen, kb, rest, om, ovel, vv, inp, 
     branch taken: k and c while stretched, 0 where clamped at 0 or capped at F_lim):
         K = e g^T - (F / L)(I - e e^T),  g = -F_s e - (F_r / L) adot_perp,   D = -F_r e e^T.
     (Neither option: F_s = k, F_r = 0, the paper's K above.)"""
-    rest_now = rest
-    rest_rate = 0.0
-    if inp.pretension_on:
-        pull, pull_rate = pretensioner_pull_in(t, inp.pretension_t_fire, inp.pretension_duration, inp.pretension_pull_in[b])
-        rest_now = rest - pull
-        rest_rate = -pull_rate
+    rest_now, rest_rate = belt_rest_length_now(t, b, rest, inp)
     stretch = blen - rest_now
     if stretch <= 0.0:
         return

@@ -446,6 +446,16 @@ def femur_outputs(m, qdd, cs, sn, origin, omega, ovel, com, com_bias, seg_f, pos
     out[_O_FEM + 2] = out[_O_FEM] + spanning
 
 
+@njit_inline
+def belt_rest_length_now(t, b, rest, inp):
+    """Belt b's rest length (m) at t and its rate (m/s): ``rest`` shortened by the pretensioner's
+    pull-in while it is on (physics.contact_laws.pretensioner_pull_in), else ``rest`` and 0."""
+    if not inp.pretension_on:
+        return rest, 0.0
+    pull, pull_rate = pretensioner_pull_in(t, inp.pretension_t_fire, inp.pretension_duration, inp.pretension_pull_in[b])
+    return rest - pull, -pull_rate
+
+
 @njit_noalloc  # a call of its own: only the restraint options use it, and inlining it cost compile time
 def belt_with_options(t, b, px, py, ax, ay, length, k, rest, origin, omega, ovel, vv, inp):
     """Tension (N) of belt b (0 lap, 1 shoulder) with the restraint options of ``inp``, and
@@ -455,12 +465,7 @@ def belt_with_options(t, b, px, py, ax, ay, length, k, rest, origin, omega, ovel
     its pull-in (physics.contact_laws.pretensioner_pull_in); the damping acts on the stretch
     rate sdot = dL/dt - dL0/dt, dL/dt = a . (V - Pdot) / L with V the anchor's velocity (the
     car's, vv along x) and Pdot the attachment's; the force law is contact_laws.belt_force."""
-    rest_now = rest
-    rest_rate = 0.0
-    if inp.pretension_on:
-        pull, pull_rate = pretensioner_pull_in(t, inp.pretension_t_fire, inp.pretension_duration, inp.pretension_pull_in[b])
-        rest_now = rest - pull
-        rest_rate = -pull_rate
+    rest_now, rest_rate = belt_rest_length_now(t, b, rest, inp)
     stretch = length - rest_now
     if stretch <= 0.0:
         return 0.0, rest_now
