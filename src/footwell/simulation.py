@@ -332,10 +332,20 @@ def simulate(model, scenario: Scenario) -> SimulationResult:
     x_out = np.zeros((t_out.size, NX))
     atol = opts.atol_vector()
     wall = time.perf_counter()
-    code, n_written, t_last, bad, nfev, nacc, nrej = _integrate_phases(A, inp, opts, atol, x0, t_out, x_out, t0, t1, _impact_time(scenario))
+    out = np.empty((t_out.size, len(OUTPUT_NAMES)))
+    pipe = OutputPipeline(A, inp) if opts.method == "bdf" and t_out.size >= OutputPipeline.MIN_ROWS else None
+    try:
+        code, n_written, t_last, bad, nfev, nacc, nrej = _integrate_phases(A, inp, opts, atol, x0, t_out, x_out, t0, t1, _impact_time(scenario),
+                                                                           pipe, out)
+    finally:
+        if pipe is not None:
+            pipe.finish()
     t_s = t_out[:n_written]
     x_s = x_out[:n_written]
-    out = outputs_in_two_threads(t_s, x_s, A, inp) if n_written else np.zeros((0, len(OUTPUT_NAMES)))
+    if pipe is None:
+        out = outputs_in_two_threads(t_s, x_s, A, inp) if n_written else np.zeros((0, len(OUTPUT_NAMES)))
+    else:
+        out = out[:n_written]
     wall = time.perf_counter() - wall
     failure_var = None
     if bad >= 0:
@@ -430,6 +440,73 @@ def outputs_in_two_threads(t_s, x_s, A, inp, min_samples: int = 1000):
     return res
 
 
+class OutputPipeline:
+    """The outputs of the rows an integration has written, computed in a second thread while
+    it integrates on (:func:`run_integrator` with method ``bdf`` hands them over in chunks).
+    Every sample is independent and the compiled output pass releases the GIL, so the outputs
+    are identical to one pass after the integration; :meth:`finish` computes what is left, in
+    this thread and the worker at once, and waits for the worker."""
+
+    #: fewer rows than this: one pass after the integration (a thread costs more than it saves)
+    MIN_ROWS = 1000
+
+    def __init__(self, A, inp):
+        import queue
+        import threading
+
+        self.A, self.inp = A, inp
+        self.todo = queue.SimpleQueue()
+        self.error: BaseException | None = None
+        self.worker = threading.Thread(target=self._work, daemon=True)
+        self.worker.start()
+
+    def chunk_rows(self, n_rows: int) -> int:
+        """How many rows the integrator writes between two hand-overs."""
+        return max(100, n_rows // 12)
+
+    def add(self, t_rows, x_rows, res_rows) -> None:
+        """Queue the outputs of states x_rows at times t_rows, to be written into res_rows."""
+        if t_rows.shape[0]:
+            self.todo.put((t_rows, x_rows, res_rows))
+
+    def _run(self, job) -> None:
+        from footwell.numerics.rhs import outputs_into
+
+        t_rows, x_rows, res_rows = job
+        outputs_into(t_rows, x_rows, self.A, self.inp, res_rows)
+
+    def _work(self) -> None:
+        while True:
+            job = self.todo.get()
+            if job is None:
+                return
+            try:
+                self._run(job)
+            except BaseException as e:  # re-raised by finish, in the caller's thread
+                self.error = e
+
+    def finish(self) -> None:
+        """Compute the queued outputs that are left (here and in the worker), then stop the worker."""
+        import queue
+
+        while True:
+            try:
+                job = self.todo.get_nowait()
+            except queue.Empty:
+                break
+            t_rows, x_rows, res_rows = job
+            n = t_rows.shape[0]
+            if n >= 2 * self.MIN_ROWS // 10:  # split the last long chunk between the two threads
+                k = n // 2
+                self.todo.put((t_rows[k:], x_rows[k:], res_rows[k:]))
+                t_rows, x_rows, res_rows = t_rows[:k], x_rows[:k], res_rows[:k]
+            self._run((t_rows, x_rows, res_rows))
+        self.todo.put(None)
+        self.worker.join()
+        if self.error is not None:
+            raise self.error
+
+
 def _impact_time(scenario: Scenario) -> float | None:
     """The impact time when it falls strictly inside the run, else None."""
     if scenario.pulse is None:
@@ -438,12 +515,32 @@ def _impact_time(scenario: Scenario) -> float | None:
     return t if scenario.start_time_s < t < scenario.end_time_s else None
 
 
-def run_integrator(method, A, inp, opts, atol, x0, ta, tb, t_out, x_out):
+def run_integrator(method, A, inp, opts, atol, x0, ta, tb, t_out, x_out, pipe=None, res=None, pipe_rows=None):
     """Run the compiled integrator ``method`` from (ta, x0) to tb, writing states at t_out into
-    x_out; returns its (code, rows written, last time, bad index, nfev, accepted, rejected)."""
+    x_out; returns its (code, rows written, last time, bad index, nfev, accepted, rejected).
+    With an :class:`OutputPipeline` ``pipe`` (method ``bdf`` only), the outputs of the first
+    ``pipe_rows`` rows (default: all) go into the rows of ``res`` while it integrates."""
     from footwell.numerics import integrators as integ
 
     args = (ta, x0, tb, t_out, A, inp, opts.rtol, atol, 0.0, opts.max_step_s, opts.max_steps, STATE_BOUNDS, x_out)
+    if pipe is not None:
+        if method != "bdf":
+            raise ValueError(f"outputs during the integration need method bdf, not {method!r}")
+        state = integ.new_bdf_state(x0.size)
+        counters = np.zeros(4)
+        trace = np.zeros((0, 3))
+        keep = t_out.size if pipe_rows is None else pipe_rows
+        step = pipe.chunk_rows(t_out.size)
+        written = handed = 0
+        while True:
+            r = integ.bdf_resume(*args, counters, trace, state, min(written + step, t_out.size))
+            written = r[1]
+            n = min(written, keep)
+            if n > handed:
+                pipe.add(t_out[handed:n], x_out[handed:n], res[handed:n])
+                handed = n
+            if r[0] != integ.PAUSED:
+                return r
     if method == "dopri5":
         return integ.dopri5(*args)
     if method == "bs32":
@@ -455,24 +552,30 @@ def run_integrator(method, A, inp, opts, atol, x0, ta, tb, t_out, x_out):
     return integ.auto_switching(*args, opts.jacobian_reuse)
 
 
-def _integrate_phases(A, inp, opts, atol, x0, t_out, x_out, t0, t1, t_impact):
+def _integrate_phases(A, inp, opts, atol, x0, t_out, x_out, t0, t1, t_impact, pipe=None, res=None):
     """Integrate [t0, t1] into x_out, in two phases split at t_impact when it is not None.
-    Returns the integrator's (code, rows written, last time, bad index, nfev, accepted, rejected)."""
+    Returns the integrator's (code, rows written, last time, bad index, nfev, accepted, rejected).
+    With an OutputPipeline ``pipe``, the outputs of the rows go into ``res`` as they are written."""
     from footwell.numerics import integrators as integ
 
     if t_impact is None:
-        return run_integrator(opts.method, A, inp, opts, atol, x0, t0, t1, t_out, x_out)
+        return run_integrator(opts.method, A, inp, opts, atol, x0, t0, t1, t_out, x_out, pipe, res)
     k = int(np.searchsorted(t_out, t_impact, side="right"))  # rows at or before the impact
     t_a = np.append(t_out[:k], t_impact)  # one extra row: the state at the impact
     x_a = np.zeros((t_a.size, x0.size))
-    code, n_a, t_last, bad, nfev, nacc, nrej = run_integrator(opts.pre_impact_method, A, inp, opts, atol, x0, t0, t_impact, t_a, x_a)
+    pipe_a = pipe if opts.pre_impact_method == "bdf" else None
+    code, n_a, t_last, bad, nfev, nacc, nrej = run_integrator(opts.pre_impact_method, A, inp, opts, atol, x0, t0, t_impact, t_a, x_a,
+                                                              pipe_a, None if res is None else res[:k], k)
+    if pipe is not None and pipe_a is None:
+        pipe.add(t_out[: min(n_a, k)], x_a[: min(n_a, k)], res[: min(n_a, k)])
     x_out[: min(n_a, k)] = x_a[: min(n_a, k)]
     if code != integ.SUCCESS:
         return code, min(n_a, k), t_last, bad, nfev, nacc, nrej
     xb0 = x_a[-1].copy()
     t_b = np.ascontiguousarray(t_out[k:])
     x_b = np.zeros((t_b.size, x0.size))
-    code, n_b, t_last, bad, f2, a2, r2 = run_integrator(opts.method, A, inp, opts, atol, xb0, t_impact, t1, t_b, x_b)
+    code, n_b, t_last, bad, f2, a2, r2 = run_integrator(opts.method, A, inp, opts, atol, xb0, t_impact, t1, t_b, x_b,
+                                                        pipe, None if res is None else res[k:])
     x_out[k : k + n_b] = x_b[:n_b]
     return code, k + n_b, t_last, bad, nfev + f2, nacc + a2, nrej + r2
 

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from footwell.numerics.rhs import NOUT, OUT, derivative, evaluate, new_workspace
+from footwell.numerics.rhs import NOUT, OUT, OUTPUT_NAMES, derivative, evaluate, new_workspace
 from footwell.physics.vehicle_pulse import analytic_pulse
 from footwell.simulation import Scenario, SolverOptions, design_state, make_inputs, simulate
 
@@ -156,3 +156,56 @@ def test_outputs_in_two_threads_equal_one_pass(model):
     one = outputs_along(r.t, r.x, model.arrays, inp)
     two = outputs_in_two_threads(r.t, r.x, model.arrays, inp, min_samples=10)
     np.testing.assert_array_equal(one, two)
+
+
+def test_bdf_in_pieces_is_bit_identical_to_one_run(model):
+    """bdf_resume paused every few output rows and called again goes on exactly where it stopped:
+    the same states, evaluations, steps and counters as one uninterrupted run."""
+    from footwell.numerics import integrators as integ
+    from footwell.simulation import STATE_BOUNDS
+
+    x0 = design_state(model)
+    sc = Scenario(activations={"vasti": 0.3, "soleus": 0.2}, initial_state=x0, pulse=None, end_time_s=0.4)
+    inp = make_inputs(model, sc, x0)
+    opts = SolverOptions(rtol=1e-5)
+    t_out = np.linspace(0.0, 0.4, 401)
+    args = (0.0, x0, 0.4, t_out, model.arrays, inp, opts.rtol, opts.atol_vector(), 0.0, opts.max_step_s, opts.max_steps, STATE_BOUNDS)
+    x_one, c_one = np.zeros((401, 24)), np.zeros(4)
+    one = integ.bdf(*args, x_one, c_one, np.zeros((0, 3)))
+    x_pcs, c_pcs = np.zeros((401, 24)), np.zeros(4)
+    state = integ.new_bdf_state(24)
+    pauses, stop = 0, 0
+    while True:
+        stop += 37
+        r = integ.bdf_resume(*args, x_pcs, c_pcs, np.zeros((0, 3)), state, stop)
+        if r[0] != integ.PAUSED:
+            break
+        pauses += 1
+        assert r[1] >= stop  # paused only once the rows up to stop are written
+    assert one[0] == integ.SUCCESS and pauses >= 9
+    assert r == one
+    np.testing.assert_array_equal(x_pcs, x_one)
+    np.testing.assert_array_equal(c_pcs, c_one)
+
+
+def test_outputs_while_integrating_equal_one_pass_after(model):
+    """The crash's outputs, computed in a second thread from the rows already written while the
+    integration goes on (OutputPipeline), equal one pass over the finished run, across the impact."""
+    from footwell.numerics.rhs import outputs_along
+    from footwell.simulation import OutputPipeline
+
+    sc = Scenario(activations={"vasti": 0.3}, pulse=PULSE, impact_time_s=0.02, end_time_s=0.15, solver=SolverOptions(output_interval_s=1e-4))
+    assert sc.solver.method == "bdf" and 1501 >= OutputPipeline.MIN_ROWS
+    r = simulate(model, sc)
+    assert r.success and r.t.size == 1501
+    inp = make_inputs(model, sc, design_state(model))
+    one = outputs_along(r.t, r.x, model.arrays, inp)
+    for k, name in enumerate(OUTPUT_NAMES):
+        np.testing.assert_array_equal(r.outputs[name], one[:, k], err_msg=name)
+    # and the same states as the integration without the pipeline
+    from footwell.simulation import _integrate_phases
+
+    x_out = np.zeros((r.t.size, 24))
+    res = _integrate_phases(model.arrays, inp, sc.solver, sc.solver.atol_vector(), design_state(model), r.t.copy(), x_out, 0.0, 0.15, 0.02)
+    assert res[1] == r.t.size
+    np.testing.assert_array_equal(x_out, r.x)

@@ -28,6 +28,7 @@ out-of-bounds state and report the offending state index and the time.
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 
 import numpy as np
 
@@ -46,6 +47,8 @@ OUT_OF_BOUNDS = 4
 NONFINITE_STATE = 5
 #: internal: a switching integrator handed over to the other method (never returned by auto)
 SWITCH = 6
+#: internal: bdf_resume stopped between two steps once it had written the requested outputs
+PAUSED = 7
 
 #: smallest step (s) before a run is stopped: the model's fastest physical time scales are
 #: ~10 us, so a step of 0.1 ps means the solution is blowing up or the model is broken
@@ -748,16 +751,9 @@ def ros34pw2(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bou
 
 
 # ---------------------------------------------------------------- BDF / NDF (variable order 1-5)
-@njit
-def _jacobian(t, y, f0, m, inp, ws, jws, J):
-    """The analytic Jacobian (footwell.numerics.jacobian, about three evaluations' cost) at
-    (t, y); writes f(t, y) into f0. Its rows of dq/dt = qd are exactly [0, I, 0], which the
-    reduced W solve relies on. Returns STATUS_OK or the evaluation's failure status."""
-    return jacobian(t, y, m, inp, ws, jws, f0, J)
-
-
 BDF_MAX_ORDER = 5
 BDF_NEWTON_MAXITER = 4
+BDF_RATE_MEMORY = True
 _BDF_KAPPA = np.array([0.0, -0.1850, -1.0 / 9.0, -0.0823, -0.0415, 0.0])
 BDF_GAMMA = np.concatenate((np.zeros(1), np.cumsum(1.0 / np.arange(1, BDF_MAX_ORDER + 1))))
 BDF_ALPHA = (1.0 - _BDF_KAPPA) * BDF_GAMMA
@@ -806,8 +802,24 @@ def _rms_scaled(v, scale):
     return math.sqrt(s / v.shape[0])
 
 
+#: the slots of BDFState.scal: whether started, then the scalars the step loop carries
+(_BS_STARTED, _BS_T, _BS_H, _BS_ORDER, _BS_NEQUAL, _BS_LUOK, _BS_LUC, _BS_JACCUR, _BS_RATE, _BS_STEPS, _BS_NFEV, _BS_NACC,
+ _BS_NREJ, _BS_IOUT) = range(14)
+
+#: everything :func:`bdf_resume` carries from one step to the next: the scalars (slots _BS_*),
+#: the difference array D, the Jacobian J, the factorised reduced W matrix (W, piv) and y
+BDFState = namedtuple("BDFState", ["scal", "D", "J", "W", "piv", "y"])
+
+
 @njit
-def bdf(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bounds, x_out, counters, trace):
+def new_bdf_state(n):
+    """A fresh :data:`BDFState` for a state of size n (not started)."""
+    return BDFState(np.zeros(16), np.zeros((BDF_MAX_ORDER + 3, n)), np.empty((n, n)), np.empty((n - NQ, n - NQ)),
+                    np.zeros(n - NQ, dtype=np.int64), np.empty(n))
+
+
+@njit
+def bdf_resume(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bounds, x_out, counters, trace, S, iout_stop):
     """Integrate with the variable-order (1-5) numerical differentiation formulas (NDF) of
     Shampine & Reichelt (1997, SIAM J. Sci. Comput. 18:1; MATLAB's ode15s), in the form of
     scipy.integrate's BDF: a quasi-constant step size, the solution kept as backward differences
@@ -816,13 +828,25 @@ def bdf(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bounds, 
 
     Each Newton iteration costs one evaluation; the W matrix I - c J is solved through its
     15 x 15 Schur complement as in :func:`ros34pw2`. The Jacobian is the analytic one
-    (:func:`_jacobian`), counted as one evaluation in ``nfev``. Outputs by the BDF's interpolating polynomial through the last k + 1 points,
+    (:func:`footwell.numerics.jacobian.jacobian`, about three evaluations' cost; its rows of dq/dt = qd are exactly [0, I, 0], which the reduced W solve relies on), counted as one evaluation in ``nfev``. Outputs by the BDF's interpolating polynomial through the last k + 1 points,
     which does not overshoot in the stiff components (it interpolates solution values, not
     derivatives). Same arguments and returns as :func:`dopri5`, plus ``counters`` (4,), to
     which it adds the Jacobians, Newton iterations, factorisations and Newton failures, and
     ``trace`` (k, 3) (k = 0 for none; no default value, because numba's disk cache misses on an
     omitted array argument in every new process), in whose first k rows it writes every attempted step (t, h, kind: 1 + order
     / 10 accepted, 2 rejected by the error test, 3 by a Newton failure) for diagnosis.
+
+    ``S`` (a :data:`BDFState` from :func:`new_bdf_state`) holds everything carried from one
+    step to the next. The run pauses between two steps, with code PAUSED, once the outputs up to
+    row ``iout_stop`` are written; called again with the same arguments it goes on exactly
+    where it stopped, so a run in pieces is bit-identical to one in one go (that lets the outputs
+    of the rows already written be computed while it integrates on). Counts are totals.
+
+    The Newton iteration stops when the estimated error of its iterate, rate / (1 - rate) times
+    the last correction's norm, is below newton_tol (scipy's test). After the first iteration,
+    whose own rate is not known yet, the rate last measured with the same factorised W stands in
+    for it, as CVODE's crate does (Hindmarsh et al. 2005, ACM TOMS 31:363); a new factorisation
+    forgets it. That saves a second evaluation in steps whose first correction is already small.
 
     Contact onsets and releases are not located as events: an experiment that cut every step
     at them and restarted at order 1 took 60 % more evaluations in the crashes
@@ -836,12 +860,10 @@ def bdf(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bounds, 
     gamma = BDF_GAMMA
     alpha = BDF_ALPHA
     econst = BDF_ERROR_CONST
-    D = np.zeros((BDF_MAX_ORDER + 3, n))
     R = np.empty((BDF_MAX_ORDER + 1, BDF_MAX_ORDER + 1))
     Um = np.empty((BDF_MAX_ORDER + 1, BDF_MAX_ORDER + 1))
     RU = np.empty((BDF_MAX_ORDER + 1, BDF_MAX_ORDER + 1))
     ctmp = np.empty(BDF_MAX_ORDER + 1)
-    y = x0.copy()
     f = np.empty(n)
     ypred = np.empty(n)
     ynew = np.empty(n)
@@ -851,35 +873,41 @@ def bdf(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bounds, 
     scale = np.empty(n)
     ytmp = np.empty(n)
     ftmp = np.empty(n)
-    J = np.empty((n, n))
-    W = np.empty((n - NQ, n - NQ))
-    piv = np.empty(n - NQ, dtype=np.int64)
     wtmp = np.empty(n - NQ)
-    t = t0
-    nfev = 0
-    nacc = 0
-    nrej = 0
-    iout = _fill_remaining(0, y, x_out, t_out, t0)
-    if evaluate(t, y, m, inp, ws, f, dummy) != STATUS_OK:
-        return RHS_FAILED, iout, t, -1, 1, 0, 0
-    nfev += 1
-    h = _initial_step(h0, y, f, rtol, atol, h_max)
+    D, J, W, piv, y, sc = S.D, S.J, S.W, S.piv, S.y, S.scal
     newton_tol = max(10.0 * 2.2e-16 / rtol, min(0.03, math.sqrt(rtol)))
-    for i in range(n):
-        D[0, i] = y[i]
-        D[1, i] = f[i] * h
-    order = 1
-    n_equal = 0
-    lu_ok = False
-    lu_c = -1.0
-
-    if _jacobian(t, y, f, m, inp, ws, jws, J) != STATUS_OK:
-        return RHS_FAILED, iout, t, -1, nfev, 0, 0
-    nfev += 1
-    counters[0] += 1
-    jac_current = True
-    steps = 0
+    err = 0.0
+    if sc[_BS_STARTED] == 0.0:
+        for i in range(n):
+            y[i] = x0[i]
+        t = t0
+        nfev = 0
+        iout = _fill_remaining(0, y, x_out, t_out, t0)
+        if evaluate(t, y, m, inp, ws, f, dummy) != STATUS_OK:
+            return RHS_FAILED, iout, t, -1, 1, 0, 0
+        nfev += 1
+        h = _initial_step(h0, y, f, rtol, atol, h_max)
+        for i in range(n):
+            D[0, i] = y[i]
+            D[1, i] = f[i] * h
+        if jacobian(t, y, m, inp, ws, jws, f, J) != STATUS_OK:
+            return RHS_FAILED, iout, t, -1, nfev, 0, 0
+        nfev += 1
+        counters[0] += 1
+        sc[_BS_STARTED] = 1.0
+        order, n_equal, lu_ok, lu_c, jac_current, rate_mem = 1, 0, False, -1.0, True, -1.0
+        steps, nacc, nrej = 0, 0, 0
+    else:
+        t, h, order, n_equal = sc[_BS_T], sc[_BS_H], int(sc[_BS_ORDER]), int(sc[_BS_NEQUAL])
+        lu_ok, lu_c, jac_current, rate_mem = sc[_BS_LUOK] != 0.0, sc[_BS_LUC], sc[_BS_JACCUR] != 0.0, sc[_BS_RATE]
+        steps, nfev, nacc, nrej, iout = int(sc[_BS_STEPS]), int(sc[_BS_NFEV]), int(sc[_BS_NACC]), int(sc[_BS_NREJ]), int(sc[_BS_IOUT])
     while t < t_end:
+        if iout >= iout_stop:
+            # paused between two steps: everything the next call needs is in S
+            sc[_BS_T], sc[_BS_H], sc[_BS_ORDER], sc[_BS_NEQUAL] = t, h, order, n_equal
+            sc[_BS_LUOK], sc[_BS_LUC], sc[_BS_JACCUR], sc[_BS_RATE] = 1.0 if lu_ok else 0.0, lu_c, 1.0 if jac_current else 0.0, rate_mem
+            sc[_BS_STEPS], sc[_BS_NFEV], sc[_BS_NACC], sc[_BS_NREJ], sc[_BS_IOUT] = steps, nfev, nacc, nrej, iout
+            return PAUSED, iout, t, -1, nfev, nacc, nrej
         if steps >= max_steps:
             return MAX_STEPS, iout, t, -1, nfev, nacc, nrej
         steps += 1
@@ -917,6 +945,7 @@ def bdf(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bounds, 
                     if not _factor_reduced_w(J, 1.0 / c, NQ, W, piv):
                         return RHS_FAILED, iout, t, -1, nfev, nacc, nrej
                     counters[2] += 1
+                    rate_mem = -1.0
                     lu_ok = True
                     lu_c = c
                 # simplified Newton: (I - c J) dy = c f(y) - psi - d
@@ -938,19 +967,24 @@ def bdf(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bounds, 
                     _solve_reduced_w(J, 1.0 / c, NQ, W, piv, dy, wtmp)
                     dy_norm = _rms_scaled(dy, scale)
                     rate = -1.0 if dy_norm_old < 0.0 else dy_norm / dy_norm_old
+                    if rate >= 0.0:
+                        rate_mem = rate
                     if rate >= 0.0 and (rate >= 1.0 or rate ** (BDF_NEWTON_MAXITER - k) / (1.0 - rate) * dy_norm > newton_tol):
                         break
                     for i in range(n):
                         ynew[i] += dy[i]
                         dcor[i] += dy[i]
-                    if dy_norm == 0.0 or (rate >= 0.0 and rate / (1.0 - rate) * dy_norm < newton_tol):
+                    # after one iteration, the rate of the last iterations with this Jacobian
+                    # stands in for the unknown one (CVODE's crate, Hindmarsh et al. 2005)
+                    r_conv = rate if rate >= 0.0 else (rate_mem if BDF_RATE_MEMORY else -1.0)
+                    if dy_norm == 0.0 or (0.0 <= r_conv < 1.0 and r_conv / (1.0 - r_conv) * dy_norm < newton_tol):
                         converged = True
                         break
                     dy_norm_old = dy_norm
                 if converged or jac_current:
                     break
                 # not converged with an old Jacobian: a new one at the predicted state
-                if _jacobian(t_new, ypred, f, m, inp, ws, jws, J) != STATUS_OK:
+                if jacobian(t_new, ypred, m, inp, ws, jws, f, J) != STATUS_OK:
                     return RHS_FAILED, iout, t, -1, nfev, nacc, nrej
                 nfev += 1
                 counters[0] += 1
@@ -1049,3 +1083,10 @@ def bdf(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bounds, 
         n_equal = 0
         lu_ok = False
     return SUCCESS, iout, t, -1, nfev, nacc, nrej
+
+def bdf(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bounds, x_out, counters, trace):
+    """:func:`bdf_resume` in one go, from a fresh state: same arguments and returns as
+    :func:`dopri5`, plus ``counters`` and ``trace`` (see bdf_resume). A Python function: a
+    compiled wrapper would compile bdf_resume's code a second time (numba links callees in)."""
+    return bdf_resume(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bounds, x_out, counters, trace,
+                      new_bdf_state(x0.shape[0]), t_out.shape[0])

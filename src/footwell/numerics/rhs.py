@@ -496,9 +496,9 @@ def outputs_into(ts, xs, m, inp, res):
         evaluate(ts[i], xs[i], m, inp, ws, dx, res[i])
 
 
-@njit
 def outputs_along(ts, xs, m, inp):
-    """Outputs (n, NOUT) at the states xs (n, 24) and times ts (n,)."""
+    """Outputs (n, NOUT) at the states xs (n, 24) and times ts (n,). (A Python function: a compiled
+    one would compile outputs_into's code, the state derivative's included, a second time.)"""
     res = np.empty((ts.shape[0], NOUT))
     outputs_into(ts, xs, m, inp, res)
     return res
