@@ -1,5 +1,9 @@
 """Write tests/data/reproduction_reference.json: the full-precision results of `footwell reproduce`
-on the built-in defaults, captured before any of the options beyond the paper (issue 13) existed.
+on the built-in defaults, first captured before any of the options beyond the paper (issue 13)
+existed (commit 55a2da7), and captured again at the commit it names when issue 12's BDF began to
+carry its Newton convergence rate from one step to the next: that moved every number by at most
+3.2e-4 relative (NM's pre-impact forces; the crash peaks by at most 2.2e-4), inside the 1e-3 that
+the tolerance convergence tests allow, and no option was touched in between.
 
     python tests/data/make_reproduction_reference.py
 
