@@ -73,8 +73,9 @@ def main():
     print(f"MN crash simulation (0-0.3 s, {r.stats['nfev']} derivative evaluations, {t_out.size} output samples)")
     print(f"  total simulate()                {1000 * total:7.1f} ms")
     print(f"  integration ({sc.solver.method}, restart at impact) {1000 * ti:7.1f} ms  ({1e6 * ti / r.stats['nfev']:.2f} us per evaluation incl. solver)")
-    print(f"  outputs at the samples          {1000 * to:7.1f} ms  (two threads; {1000 * to1:.1f} ms in one)")
-    print(f"  Python glue (results, series)   {1000 * (total - ti - to):7.1f} ms")
+    print(f"  outputs at the samples, alone   {1000 * to:7.1f} ms  (two threads after the run; {1000 * to1:.1f} ms in one)")
+    print(f"  total beyond the integration    {1000 * (total - ti):7.1f} ms  (the outputs run in a second thread while it integrates;")
+    print(f"                                             this is what is not hidden behind it, and the Python glue)")
     i = int(np.argmin(np.abs(r.t - T_STATE)))
     x, t = r.x[i].copy(), float(r.t[i])
     n = 20000

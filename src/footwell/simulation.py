@@ -444,18 +444,24 @@ class OutputPipeline:
     """The outputs of the rows an integration has written, computed in a second thread while
     it integrates on (:func:`run_integrator` with method ``bdf`` hands them over in chunks).
     Every sample is independent and the compiled output pass releases the GIL, so the outputs
-    are identical to one pass after the integration; :meth:`finish` computes what is left, in
-    this thread and the worker at once, and waits for the worker."""
+    are identical to one pass after the integration. The worker takes WORKER_ROWS rows at a
+    time; :meth:`finish` takes its share of what is left, in the caller's thread, and waits for
+    the worker."""
 
     #: fewer rows than this: one pass after the integration (a thread costs more than it saves)
     MIN_ROWS = 1000
+    #: rows computed at a time by either thread: small, so that what is left when the
+    #: integration ends is shared out finely
+    WORKER_ROWS = 64
 
     def __init__(self, A, inp):
-        import queue
+        import collections
         import threading
 
         self.A, self.inp = A, inp
-        self.todo = queue.SimpleQueue()
+        self.todo = collections.deque()
+        self.cond = threading.Condition()
+        self.closed = False
         self.error: BaseException | None = None
         self.worker = threading.Thread(target=self._work, daemon=True)
         self.worker.start()
@@ -467,7 +473,20 @@ class OutputPipeline:
     def add(self, t_rows, x_rows, res_rows) -> None:
         """Queue the outputs of states x_rows at times t_rows, to be written into res_rows."""
         if t_rows.shape[0]:
-            self.todo.put((t_rows, x_rows, res_rows))
+            with self.cond:
+                self.todo.append((t_rows, x_rows, res_rows))
+                self.cond.notify()
+
+    def _take(self):
+        """The next WORKER_ROWS rows of work, or None; call with the lock held."""
+        if not self.todo:
+            return None
+        t_rows, x_rows, res_rows = self.todo[0]
+        k = self.WORKER_ROWS
+        if t_rows.shape[0] > k:
+            self.todo[0] = (t_rows[k:], x_rows[k:], res_rows[k:])
+            return t_rows[:k], x_rows[:k], res_rows[:k]
+        return self.todo.popleft()
 
     def _run(self, job) -> None:
         from footwell.numerics.rhs import outputs_into
@@ -477,8 +496,11 @@ class OutputPipeline:
 
     def _work(self) -> None:
         while True:
-            job = self.todo.get()
-            if job is None:
+            with self.cond:
+                while not self.todo and not self.closed:
+                    self.cond.wait()
+                job = self._take()
+            if job is None:  # closed and nothing left
                 return
             try:
                 self._run(job)
@@ -487,21 +509,15 @@ class OutputPipeline:
 
     def finish(self) -> None:
         """Compute the queued outputs that are left (here and in the worker), then stop the worker."""
-        import queue
-
+        with self.cond:
+            self.closed = True
+            self.cond.notify()
         while True:
-            try:
-                job = self.todo.get_nowait()
-            except queue.Empty:
+            with self.cond:
+                job = self._take()
+            if job is None:
                 break
-            t_rows, x_rows, res_rows = job
-            n = t_rows.shape[0]
-            if n >= 2 * self.MIN_ROWS // 10:  # split the last long chunk between the two threads
-                k = n // 2
-                self.todo.put((t_rows[k:], x_rows[k:], res_rows[k:]))
-                t_rows, x_rows, res_rows = t_rows[:k], x_rows[:k], res_rows[:k]
-            self._run((t_rows, x_rows, res_rows))
-        self.todo.put(None)
+            self._run(job)
         self.worker.join()
         if self.error is not None:
             raise self.error
