@@ -7,7 +7,9 @@ code can call (numbalsoda and numbakit-ode were last released in 2022). So the t
 methods below are compiled together with the model, and tests check each of them against
 scipy.integrate.solve_ivp at tight tolerance.
 
-* ``auto_switching`` (method ``auto``, the default): BS3 while the problem is not stiff,
+* ``bdf`` (the default) and ``bdf_resume``: the variable-order NDF/BDF method of scipy's BDF
+  with the analytic Jacobian, resumable between two steps (see bdf_resume).
+* ``auto_switching`` (method ``auto``): BS3 while the problem is not stiff,
   ROS34PW2 while it is, switched on the stiffness tests of the two (as LSODA switches between
   Adams and BDF formulas). docs/performance.md gives the measurements behind the choice.
 * ``bs32``: the explicit Bogacki-Shampine 3(2) pair, FSAL, Hermite dense output, with a
