@@ -332,8 +332,8 @@ def simulate(model, scenario: Scenario) -> SimulationResult:
     x_out = np.zeros((t_out.size, NX))
     atol = opts.atol_vector()
     wall = time.perf_counter()
-    out = np.empty((t_out.size, len(OUTPUT_NAMES)))
     pipe = OutputPipeline(A, inp) if opts.method == "bdf" and t_out.size >= OutputPipeline.MIN_ROWS else None
+    out = np.empty((t_out.size, len(OUTPUT_NAMES))) if pipe is not None else None  # filled by the pipeline
     try:
         code, n_written, t_last, bad, nfev, nacc, nrej = _integrate_phases(A, inp, opts, atol, x0, t_out, x_out, t0, t1, _impact_time(scenario),
                                                                            pipe, out)
