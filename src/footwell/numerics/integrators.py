@@ -34,10 +34,11 @@ from collections import namedtuple
 
 import numpy as np
 
-from footwell.numerics.compile import njit
+from footwell.numerics.compile import njit, njit_noalloc
 from footwell.numerics.linalg import lu_factor_inplace, lu_solve_inplace
 from footwell.model.layout import NQ
-from footwell.numerics.jacobian import jacobian, new_jacobian_workspace
+from footwell.numerics.jacobian import jacobian_of_evaluated, new_jacobian_workspace
+from footwell.numerics.kernel_pointers import evaluate_pointer, jacobian_pointer, types_of
 from footwell.numerics.rhs import STATUS_OK, evaluate, new_workspace
 
 # termination codes (shared with footwell.simulation)
@@ -634,7 +635,8 @@ def ros34pw2(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bou
             return code, iout, t, -1, nfev, nacc, nrej
         steps += 1
         if jac_age > jac_age_max:
-            if jacobian(t, y, m, inp, ws, jws, f0, J) != STATUS_OK:
+            if (evaluate(t, y, m, inp, ws, f0, jws.out1) != STATUS_OK
+                    or jacobian_of_evaluated(t, y, m, inp, ws, jws, f0, J) != STATUS_OK):
                 return RHS_FAILED, iout, t, -1, nfev, nacc, nrej
             nfev += 1
             dt_fd = math.sqrt(2.2e-16) * max(abs(t), 1e-3)
@@ -809,19 +811,30 @@ def _rms_scaled(v, scale):
  _BS_NREJ, _BS_IOUT) = range(14)
 
 #: everything :func:`bdf_resume` carries from one step to the next: the scalars (slots _BS_*),
-#: the difference array D, the Jacobian J, the factorised reduced W matrix (W, piv) and y
-BDFState = namedtuple("BDFState", ["scal", "D", "J", "W", "piv", "y"])
+#: the difference array D, the Jacobian J, the factorised reduced W matrix (W, piv) and y; then
+#: its scratch arrays (evaluation and Jacobian workspaces, the order-change matrices R, U, RU
+#: and a vector, the rows of ``vec`` (see _BV_*), a reduced vector), so that the integrator
+#: itself allocates nothing and is compiled without numba's reference counting (which at every
+#: call of the state derivative counted references to each array of the model's and the
+#: inputs' tuples: most of the integrator's compile time)
+BDFState = namedtuple("BDFState", ["scal", "D", "J", "W", "piv", "y", "ws", "jws", "R", "Um", "RU", "ctmp", "vec", "wtmp", "dummy"])
+#: the rows of BDFState.vec
+(_BV_F, _BV_YPRED, _BV_YNEW, _BV_PSI, _BV_DCOR, _BV_DY, _BV_SCALE, _BV_YTMP, _BV_FTMP) = range(9)
 
 
 @njit
 def new_bdf_state(n):
     """A fresh :data:`BDFState` for a state of size n (not started)."""
+    k = BDF_MAX_ORDER + 1
     return BDFState(np.zeros(16), np.zeros((BDF_MAX_ORDER + 3, n)), np.empty((n, n)), np.empty((n - NQ, n - NQ)),
-                    np.zeros(n - NQ, dtype=np.int64), np.empty(n))
+                    np.zeros(n - NQ, dtype=np.int64), np.empty(n), new_workspace(), new_jacobian_workspace(),
+                    np.empty((k, k)), np.empty((k, k)), np.empty((k, k)), np.empty(k), np.empty((9, n)), np.empty(n - NQ),
+                    np.empty(1))
 
 
-@njit
-def bdf_resume(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bounds, x_out, counters, trace, S, iout_stop):
+@njit_noalloc
+def bdf_resume_kernel(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bounds, x_out, counters, trace, S, iout_stop,
+                      f_eval, f_jac):
     """Integrate with the variable-order (1-5) numerical differentiation formulas (NDF) of
     Shampine & Reichelt (1997, SIAM J. Sci. Comput. 18:1; MATLAB's ode15s), in the form of
     scipy.integrate's BDF: a quasi-constant step size, the solution kept as backward differences
@@ -837,6 +850,11 @@ def bdf_resume(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, b
     ``trace`` (k, 3) (k = 0 for none; no default value, because numba's disk cache misses on an
     omitted array argument in every new process), in whose first k rows it writes every attempted step (t, h, kind: 1 + order
     / 10 accepted, 2 rejected by the error test, 3 by a Newton failure) for diagnosis.
+
+    ``f_eval`` and ``f_jac`` are :func:`~footwell.numerics.rhs.evaluate` and
+    :func:`~footwell.numerics.jacobian.jacobian_of_evaluated` as function pointers
+    (footwell.numerics.kernel_pointers), so that their code is not compiled into this one's;
+    :func:`bdf_resume` passes them.
 
     ``S`` (a :data:`BDFState` from :func:`new_bdf_state`) holds everything carried from one
     step to the next. The run pauses between two steps, with code PAUSED, once the outputs up to
@@ -856,26 +874,14 @@ def bdf_resume(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, b
     """
     n = x0.shape[0]
     nout = t_out.shape[0]
-    dummy = np.empty(1)
-    ws = new_workspace()
-    jws = new_jacobian_workspace()
+    dummy, ws, jws = S.dummy, S.ws, S.jws
     gamma = BDF_GAMMA
     alpha = BDF_ALPHA
     econst = BDF_ERROR_CONST
-    R = np.empty((BDF_MAX_ORDER + 1, BDF_MAX_ORDER + 1))
-    Um = np.empty((BDF_MAX_ORDER + 1, BDF_MAX_ORDER + 1))
-    RU = np.empty((BDF_MAX_ORDER + 1, BDF_MAX_ORDER + 1))
-    ctmp = np.empty(BDF_MAX_ORDER + 1)
-    f = np.empty(n)
-    ypred = np.empty(n)
-    ynew = np.empty(n)
-    psi = np.empty(n)
-    dcor = np.empty(n)
-    dy = np.empty(n)
-    scale = np.empty(n)
-    ytmp = np.empty(n)
-    ftmp = np.empty(n)
-    wtmp = np.empty(n - NQ)
+    R, Um, RU, ctmp, wtmp = S.R, S.Um, S.RU, S.ctmp, S.wtmp
+    v = S.vec
+    f, ypred, ynew, psi, dcor = v[_BV_F], v[_BV_YPRED], v[_BV_YNEW], v[_BV_PSI], v[_BV_DCOR]
+    dy, scale, ytmp, ftmp = v[_BV_DY], v[_BV_SCALE], v[_BV_YTMP], v[_BV_FTMP]
     D, J, W, piv, y, sc = S.D, S.J, S.W, S.piv, S.y, S.scal
     newton_tol = max(10.0 * 2.2e-16 / rtol, min(0.03, math.sqrt(rtol)))
     err = 0.0
@@ -885,14 +891,14 @@ def bdf_resume(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, b
         t = t0
         nfev = 0
         iout = _fill_remaining(0, y, x_out, t_out, t0)
-        if evaluate(t, y, m, inp, ws, f, dummy) != STATUS_OK:
+        if f_eval(t, y, m, inp, ws, f, dummy) != STATUS_OK:
             return RHS_FAILED, iout, t, -1, 1, 0, 0
         nfev += 1
         h = _initial_step(h0, y, f, rtol, atol, h_max)
         for i in range(n):
             D[0, i] = y[i]
             D[1, i] = f[i] * h
-        if jacobian(t, y, m, inp, ws, jws, f, J) != STATUS_OK:
+        if f_eval(t, y, m, inp, ws, f, jws.out1) != STATUS_OK or f_jac(t, y, m, inp, ws, jws, f, J) != STATUS_OK:
             return RHS_FAILED, iout, t, -1, nfev, 0, 0
         nfev += 1
         counters[0] += 1
@@ -959,7 +965,7 @@ def bdf_resume(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, b
                 n_iter = 0
                 for k in range(BDF_NEWTON_MAXITER):
                     n_iter = k + 1
-                    st = evaluate(t_new, ynew, m, inp, ws, ftmp, dummy)
+                    st = f_eval(t_new, ynew, m, inp, ws, ftmp, dummy)
                     nfev += 1
                     counters[1] += 1
                     if st != STATUS_OK:
@@ -986,7 +992,8 @@ def bdf_resume(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, b
                 if converged or jac_current:
                     break
                 # not converged with an old Jacobian: a new one at the predicted state
-                if jacobian(t_new, ypred, m, inp, ws, jws, f, J) != STATUS_OK:
+                if (f_eval(t_new, ypred, m, inp, ws, f, jws.out1) != STATUS_OK
+                        or f_jac(t_new, ypred, m, inp, ws, jws, f, J) != STATUS_OK):
                     return RHS_FAILED, iout, t, -1, nfev, nacc, nrej
                 nfev += 1
                 counters[0] += 1
@@ -1085,6 +1092,14 @@ def bdf_resume(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, b
         n_equal = 0
         lu_ok = False
     return SUCCESS, iout, t, -1, nfev, nacc, nrej
+
+def bdf_resume(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bounds, x_out, counters, trace, S, iout_stop):
+    """:func:`bdf_resume_kernel` with the compiled state derivative and Jacobian for the types of
+    ``m`` and ``inp`` (same arguments and returns, without the two function pointers)."""
+    mt, it = types_of(m, inp)
+    return bdf_resume_kernel(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bounds, x_out, counters,
+                             trace, S, iout_stop, evaluate_pointer(mt, it), jacobian_pointer(mt, it))
+
 
 def bdf(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bounds, x_out, counters, trace):
     """:func:`bdf_resume` in one go, from a fresh state: same arguments and returns as

@@ -353,7 +353,6 @@ def corner_jacobian_loads(m, cs, sn, origin, omega, ovel, pose, acc):
                                omega[s] - wsurf, wsurf)
 
 
-@njit_noalloc
 def jacobian(t, x, m, inp, ws, jws, dx, J):
     """Write dx = f(t, x) into ``dx`` (24,) and J = df/dx into ``J`` (24, 24).
 
@@ -361,10 +360,25 @@ def jacobian(t, x, m, inp, ws, jws, dx, J):
     :data:`JacobianWorkspace`. Returns the status of ``evaluate`` (J is not written unless
     STATUS_OK). At a switch of the model (a contact point exactly on a surface or its ends, a
     clamp, a branch of a muscle curve) the derivative of the branch taken is returned.
+
+    The two compiled steps, ``evaluate(t, x, m, inp, ws, dx, jws.out1)`` and
+    :func:`jacobian_of_evaluated`; compiled code calls them in turn itself (see
+    footwell.numerics.kernel_pointers for why the Jacobian's code does not call ``evaluate``).
     """
     st = evaluate(t, x, m, inp, ws, dx, jws.out1)
     if st != STATUS_OK:
         return st
+    return jacobian_of_evaluated(t, x, m, inp, ws, jws, dx, J)
+
+
+@njit_noalloc
+def jacobian_of_evaluated(t, x, m, inp, ws, jws, dx, J):
+    """J = df/dx into ``J`` (24, 24) at (t, x), right after ``evaluate(t, x, m, inp, ws, dx,
+    jws.out1)`` returned STATUS_OK: it reads what that evaluation left in ``dx``, ``ws`` and
+    ``jws.out1`` (the accelerations, frames, centres of mass, Cholesky factor and forces).
+    Returns STATUS_OK. Not calling ``evaluate`` itself keeps its compiled code out of this
+    function's (numba links a callee's code into every caller and compiles it again there).
+    """
     qd = x[NQ : 2 * NQ]
     origin = ws.origin
     omega = ws.omega
@@ -868,4 +882,4 @@ def jacobian(t, x, m, inp, ws, jws, dx, J):
                 J[NQ + i, k] -= lri * J[NQ + r, k]
         for k in range(NX):
             J[NQ + i, k] *= inv
-    return STATUS_OK
+    return np.int64(STATUS_OK)  # not a literal: its function pointer declares int64

@@ -488,17 +488,26 @@ def derivative(t, x, m, inp):
 
 
 @njit
-def outputs_into(ts, xs, m, inp, res):
-    """Write the outputs at the states xs (n, 24) and times ts (n,) into the rows of res (n, NOUT)."""
+def outputs_into_kernel(ts, xs, m, inp, res, f_eval):
+    """Write the outputs at the states xs (n, 24) and times ts (n,) into the rows of res (n, NOUT);
+    ``f_eval`` is :func:`evaluate` as a function pointer (footwell.numerics.kernel_pointers)."""
     dx = np.empty(xs.shape[1])
     ws = new_workspace()
     for i in range(ts.shape[0]):
-        evaluate(ts[i], xs[i], m, inp, ws, dx, res[i])
+        f_eval(ts[i], xs[i], m, inp, ws, dx, res[i])
+
+
+def outputs_into(ts, xs, m, inp, res):
+    """Write the outputs at the states xs (n, 24) and times ts (n,) into the rows of res (n, NOUT).
+    (A Python function: the compiled loop calls evaluate through a pointer, so that the state
+    derivative's code is compiled once, not once more inside the loop.)"""
+    from footwell.numerics.kernel_pointers import evaluate_pointer, types_of
+
+    outputs_into_kernel(ts, xs, m, inp, res, evaluate_pointer(*types_of(m, inp)))
 
 
 def outputs_along(ts, xs, m, inp):
-    """Outputs (n, NOUT) at the states xs (n, 24) and times ts (n,). (A Python function: a compiled
-    one would compile outputs_into's code, the state derivative's included, a second time.)"""
+    """Outputs (n, NOUT) at the states xs (n, 24) and times ts (n,)."""
     res = np.empty((ts.shape[0], NOUT))
     outputs_into(ts, xs, m, inp, res)
     return res
