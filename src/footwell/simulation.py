@@ -444,14 +444,14 @@ class OutputPipeline:
     """The outputs of the rows an integration has written, computed in a second thread while
     it integrates on (:func:`run_integrator` with method ``bdf`` hands them over in chunks).
     Every sample is independent and the compiled output pass releases the GIL, so the outputs
-    are identical to one pass after the integration. The worker takes WORKER_ROWS rows at a
-    time; :meth:`finish` takes its share of what is left, in the caller's thread, and waits for
+    are identical to one pass after the integration. The worker takes a hand-over at a time,
+    and WORKER_ROWS rows at a time once the integration has ended; :meth:`finish` takes its share of what is left, in the caller's thread, and waits for
     the worker."""
 
     #: fewer rows than this: one pass after the integration (a thread costs more than it saves)
     MIN_ROWS = 1000
-    #: rows computed at a time by either thread: small, so that what is left when the
-    #: integration ends is shared out finely
+    #: rows computed at a time by either thread once the integration has ended: small, so that
+    #: what is left is shared out finely
     WORKER_ROWS = 64
 
     def __init__(self, A, inp):
@@ -478,11 +478,13 @@ class OutputPipeline:
                 self.cond.notify()
 
     def _take(self):
-        """The next WORKER_ROWS rows of work, or None; call with the lock held."""
+        """The next rows of work, or None; call with the lock held: a whole hand-over while the
+        integration goes on (each call of the compiled pass costs some 20 us of glue), WORKER_ROWS
+        rows once it has ended."""
         if not self.todo:
             return None
         t_rows, x_rows, res_rows = self.todo[0]
-        k = self.WORKER_ROWS
+        k = self.WORKER_ROWS if self.closed else t_rows.shape[0]
         if t_rows.shape[0] > k:
             self.todo[0] = (t_rows[k:], x_rows[k:], res_rows[k:])
             return t_rows[:k], x_rows[:k], res_rows[:k]
@@ -531,6 +533,13 @@ def _impact_time(scenario: Scenario) -> float | None:
     return t if scenario.start_time_s < t < scenario.end_time_s else None
 
 
+def integrator_arguments(A, inp, opts, atol, x0, ta, tb, t_out, x_out) -> tuple:
+    """The arguments every compiled integrator starts with (see integrators.dopri5); also how
+    footwell.numerics.compile_ahead learns the types the integrators will be compiled for."""
+    return (float(ta), x0, float(tb), t_out, A, inp, float(opts.rtol), atol, 0.0, float(opts.max_step_s), int(opts.max_steps),
+            STATE_BOUNDS, x_out)
+
+
 def run_integrator(method, A, inp, opts, atol, x0, ta, tb, t_out, x_out, pipe=None, res=None, pipe_rows=None):
     """Run the compiled integrator ``method`` from (ta, x0) to tb, writing states at t_out into
     x_out; returns its (code, rows written, last time, bad index, nfev, accepted, rejected).
@@ -538,7 +547,7 @@ def run_integrator(method, A, inp, opts, atol, x0, ta, tb, t_out, x_out, pipe=No
     ``pipe_rows`` rows (default: all) go into the rows of ``res`` while it integrates."""
     from footwell.numerics import integrators as integ
 
-    args = (ta, x0, tb, t_out, A, inp, opts.rtol, atol, 0.0, opts.max_step_s, opts.max_steps, STATE_BOUNDS, x_out)
+    args = integrator_arguments(A, inp, opts, atol, x0, ta, tb, t_out, x_out)
     if pipe is not None:
         if method != "bdf":
             raise ValueError(f"outputs during the integration need method bdf, not {method!r}")

@@ -82,6 +82,15 @@ def cmd_model(args) -> int:
     return 0
 
 
+def _compile_ahead() -> None:
+    """A cold start's kernels compiled in two processes at once (numerics/compile_ahead.py)."""
+    from footwell.numerics.compile_ahead import compile_in_two_processes
+
+    status = compile_in_two_processes(log=lambda m: print(m, file=sys.stderr))
+    if status.startswith("alone"):
+        print(f"note: kernels compiled in one process ({status[7:]})", file=sys.stderr)
+
+
 def cmd_reproduce(args) -> int:
     from footwell.experiments.reproduce import run_reproduction
 
@@ -98,6 +107,7 @@ def cmd_reproduce(args) -> int:
         print(markdown_report(report))
         print(f"written: {res.path}/uncertainty.json, fig10_uncertainty.png")
         return 0
+    _compile_ahead()
     return run_reproduction(model, args)
 
 
@@ -119,6 +129,7 @@ def cmd_simulate(args) -> int:
 
     sf = load_scenario(args.scenario)
     model = _load(args)
+    _compile_ahead()
     summary, result = run_scenario_file(model, sf, args.out, overwrite=args.overwrite, progress=lambda m: print(m, file=sys.stderr),
                                         record_timing=not args.no_timing)
     print_result(summary)

@@ -38,7 +38,7 @@ from footwell.numerics.compile import njit, njit_noalloc
 from footwell.numerics.linalg import lu_factor_inplace, lu_solve_inplace
 from footwell.model.layout import NQ
 from footwell.numerics.jacobian import jacobian_of_evaluated, new_jacobian_workspace
-from footwell.numerics.kernel_pointers import evaluate_pointer, jacobian_pointer, types_of
+from footwell.numerics.kernel_pointers import pointers_for
 from footwell.numerics.rhs import STATUS_OK, evaluate, new_workspace
 
 # termination codes (shared with footwell.simulation)
@@ -1096,9 +1096,9 @@ def bdf_resume_kernel(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_s
 def bdf_resume(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bounds, x_out, counters, trace, S, iout_stop):
     """:func:`bdf_resume_kernel` with the compiled state derivative and Jacobian for the types of
     ``m`` and ``inp`` (same arguments and returns, without the two function pointers)."""
-    mt, it = types_of(m, inp)
+    f_eval, f_jac = pointers_for(m, inp)
     return bdf_resume_kernel(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bounds, x_out, counters,
-                             trace, S, iout_stop, evaluate_pointer(mt, it), jacobian_pointer(mt, it))
+                             trace, S, iout_stop, f_eval, f_jac)
 
 
 def bdf(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bounds, x_out, counters, trace):

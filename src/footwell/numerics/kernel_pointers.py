@@ -7,8 +7,9 @@ it and generates machine code for it there once more. The state derivative
 BDF integrator, the Rosenbrock integrator and the output pass all call them, so a cold start
 compiled the state derivative's code four times over. The integrators on the paper's path and
 the output pass therefore take them as *first-class function* arguments (numba's
-``FunctionType``): a call through the pointer costs what a direct call costs (one indirect call
-through numba's C wrapper, measured at about 1 ns), and each of the three is compiled on its own,
+``FunctionType``): a call through the pointer is a direct call of the native function (see
+:func:`_install_native_address_hook`), plus about 35 us per call of the integrator from Python
+(numba unpickles each pointer's signature to unbox it), and each of the three is compiled on its own,
 once, with no dependence on the others' compiled code. That also lets them be compiled in two
 processes side by side (footwell.numerics.compile_ahead).
 
@@ -23,6 +24,7 @@ import numba
 import numba.experimental.function_type  # noqa: F401 (registers the typing of WrapperAddressProtocol)
 from numba import types
 from numba.core.types.function_type import WrapperAddressProtocol
+from numba.core.typing.typeof import typeof_impl
 
 #: the status codes of evaluate and jacobian_of_evaluated
 STATUS_TYPE = types.int64
@@ -38,25 +40,80 @@ class KernelPointer(WrapperAddressProtocol):
         self._dispatcher = dispatcher
         self._sig = sig
         self._address = None
+        self._jit_address = None
+        self.function_type = types.FunctionType(sig)
 
     def signature(self):
         return self._sig
 
+    def _compiled(self):
+        d, args = self._dispatcher, self._sig.args
+        if args not in d.overloads:
+            d.compile(args)
+        cres = d.overloads[args]
+        if cres.signature.return_type != self._sig.return_type:
+            raise TypeError(f"{d.py_func.__qualname__} returns {cres.signature.return_type}, "
+                            f"not {self._sig.return_type} as its pointer declares")
+        return cres
+
     def __wrapper_address__(self):
+        """The C-ABI wrapper's address (numba calls it when it has no native address)."""
         if self._address is None:
-            d, args = self._dispatcher, self._sig.args
-            if args not in d.overloads:
-                d.compile(args)
-            cres = d.overloads[args]
-            if cres.signature.return_type != self._sig.return_type:
-                raise TypeError(f"{d.py_func.__qualname__} returns {cres.signature.return_type}, "
-                                f"not {self._sig.return_type} as its pointer declares")
+            cres = self._compiled()
             self._address = cres.library.get_pointer_to_function(cres.fndesc.llvm_cfunc_wrapper_name)
         return self._address
+
+    def jit_address(self):
+        """The native function's address: numba calls it directly, with its own calling
+        convention, as it calls a compiled callee (the C wrapper in between copies every argument
+        twice: measured +0.27 us per state-derivative call in the braking simulation)."""
+        if self._jit_address is None:
+            cres = self._compiled()
+            self._jit_address = cres.library.get_pointer_to_function(cres.fndesc.llvm_func_name)
+        return self._jit_address
 
     def __repr__(self):
         return f"KernelPointer({self._dispatcher.py_func.__qualname__}, {self._sig})"
 
+
+def _install_native_address_hook() -> None:
+    """Let numba's unboxing of a first-class function find a KernelPointer's native address.
+
+    numba gives a native address (``_get_jit_address``, looked up in
+    numba.experimental.function_type at every call) only to its own dispatchers, and calls any
+    other first-class function through its C wrapper. This wraps that lookup and the wrapper's
+    (``_get_wrapper_address``), for KernelPointer only, returning the addresses it keeps; tests/unit/test_kernel_pointers.py checks that it takes effect. Should a numba release
+    stop looking it up there, the calls go through the wrapper: the same results, a little slower.
+    """
+    from numba.experimental import function_type as ft
+
+    original_jit, original_wrapper = ft._get_jit_address, ft._get_wrapper_address
+    if getattr(original_jit, "footwell_hook", False):
+        return
+
+    def _get_jit_address(func, sig):
+        if type(func) is KernelPointer:
+            return func.jit_address()
+        return original_jit(func, sig)
+
+    def _get_wrapper_address(func, sig):
+        # numba's own would first check that the (large) signature is precise: ~6 us per call
+        if type(func) is KernelPointer:
+            return func.__wrapper_address__()
+        return original_wrapper(func, sig)
+
+    _get_jit_address.footwell_hook = True
+    ft._get_jit_address, ft._get_wrapper_address = _get_jit_address, _get_wrapper_address
+
+
+_install_native_address_hook()
+
+
+@typeof_impl.register(KernelPointer)
+def _typeof_kernel_pointer(val, c):
+    """The pointer's FunctionType, made once (numba's typing of the protocol makes a new one at
+    every call of a kernel that takes it: about 12 us each)."""
+    return val.function_type
 
 _POINTERS: dict = {}
 _WORKSPACE_TYPES: dict = {}
@@ -99,6 +156,24 @@ def jacobian_pointer(m_type, inp_type) -> KernelPointer:
 
 
 def types_of(m, inp):
-    """numba types of a model-array tuple and an input tuple (typeof walks every field; about
-    as long as one evaluation's compiled call, so callers in loops keep the result)."""
+    """numba types of a model-array tuple and an input tuple (typeof walks every field: about
+    0.8 ms, so :func:`pointers_for` keeps them per pair of tuples)."""
     return numba.typeof(m), numba.typeof(inp)
+
+
+_BY_TUPLES: dict = {}
+
+
+def pointers_for(m, inp) -> tuple[KernelPointer, KernelPointer]:
+    """(evaluate, jacobian_of_evaluated) pointers for these very tuples, remembered by identity
+    (a simulation calls its integrator and output pass dozens of times with the same two)."""
+    key = (id(m), id(inp))
+    hit = _BY_TUPLES.get(key)
+    if hit is not None and hit[0] is m and hit[1] is inp:
+        return hit[2], hit[3]
+    mt, it = types_of(m, inp)
+    fe, fj = evaluate_pointer(mt, it), jacobian_pointer(mt, it)
+    if len(_BY_TUPLES) > 256:  # ids are reused once tuples are freed; the identity check above guards that
+        _BY_TUPLES.clear()
+    _BY_TUPLES[key] = (m, inp, fe, fj)  # holds the tuples, so their ids stay theirs while remembered
+    return fe, fj

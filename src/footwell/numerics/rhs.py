@@ -501,9 +501,9 @@ def outputs_into(ts, xs, m, inp, res):
     """Write the outputs at the states xs (n, 24) and times ts (n,) into the rows of res (n, NOUT).
     (A Python function: the compiled loop calls evaluate through a pointer, so that the state
     derivative's code is compiled once, not once more inside the loop.)"""
-    from footwell.numerics.kernel_pointers import evaluate_pointer, types_of
+    from footwell.numerics.kernel_pointers import pointers_for
 
-    outputs_into_kernel(ts, xs, m, inp, res, evaluate_pointer(*types_of(m, inp)))
+    outputs_into_kernel(ts, xs, m, inp, res, pointers_for(m, inp)[0])
 
 
 def outputs_along(ts, xs, m, inp):
