@@ -21,6 +21,7 @@ the disk cache) the first time its address is asked for, when the caller is firs
 from __future__ import annotations
 
 import numba
+from numba._dispatcher import compute_fingerprint
 import numba.experimental.function_type  # noqa: F401 (registers the typing of WrapperAddressProtocol)
 from numba import types
 from numba.core.types.function_type import WrapperAddressProtocol
@@ -140,19 +141,34 @@ def _pointer(dispatcher, argtypes):
     return p
 
 
+_BY_TYPES: dict = {}
+
+
 def evaluate_pointer(m_type, inp_type) -> KernelPointer:
     """``evaluate(t, x, m, inp, ws, dx, out)`` for the model-array and input types given."""
+    key = ("rhs", id(m_type), id(inp_type))  # numba interns types; hashing these large ones costs ~0.1 ms
+    hit = _BY_TYPES.get(key)
+    if hit is not None and hit[0] is m_type and hit[1] is inp_type:
+        return hit[2]
     from footwell.numerics.rhs import evaluate
 
-    return _pointer(evaluate, (types.float64, VECTOR, m_type, inp_type, _workspace_type("rhs"), VECTOR, VECTOR))
+    p = _pointer(evaluate, (types.float64, VECTOR, m_type, inp_type, _workspace_type("rhs"), VECTOR, VECTOR))
+    _BY_TYPES[key] = (m_type, inp_type, p)
+    return p
 
 
 def jacobian_pointer(m_type, inp_type) -> KernelPointer:
     """``jacobian_of_evaluated(t, x, m, inp, ws, jws, dx, J)`` for the types given."""
+    key = ("jac", id(m_type), id(inp_type))
+    hit = _BY_TYPES.get(key)
+    if hit is not None and hit[0] is m_type and hit[1] is inp_type:
+        return hit[2]
     from footwell.numerics.jacobian import jacobian_of_evaluated
 
-    return _pointer(jacobian_of_evaluated, (types.float64, VECTOR, m_type, inp_type, _workspace_type("rhs"),
-                                            _workspace_type("jac"), VECTOR, MATRIX))
+    p = _pointer(jacobian_of_evaluated, (types.float64, VECTOR, m_type, inp_type, _workspace_type("rhs"),
+                                         _workspace_type("jac"), VECTOR, MATRIX))
+    _BY_TYPES[key] = (m_type, inp_type, p)
+    return p
 
 
 def types_of(m, inp):
@@ -171,9 +187,24 @@ def pointers_for(m, inp) -> tuple[KernelPointer, KernelPointer]:
     hit = _BY_TUPLES.get(key)
     if hit is not None and hit[0] is m and hit[1] is inp:
         return hit[2], hit[3]
-    mt, it = types_of(m, inp)
-    fe, fj = evaluate_pointer(mt, it), jacobian_pointer(mt, it)
+    fe, fj = evaluate_pointer(_type_of(m), _type_of(inp)), jacobian_pointer(_type_of(m), _type_of(inp))
     if len(_BY_TUPLES) > 256:  # ids are reused once tuples are freed; the identity check above guards that
         _BY_TUPLES.clear()
     _BY_TUPLES[key] = (m, inp, fe, fj)  # holds the tuples, so their ids stay theirs while remembered
     return fe, fj
+
+
+_TYPES: dict = {}
+
+
+def _type_of(tup):
+    """numba.typeof(tup), remembered by the tuple's type fingerprint (numba's dispatchers' own
+    key of argument types, computed in C: 3 us where typeof takes 0.2-0.8 ms for these tuples)."""
+    try:
+        fp = compute_fingerprint(tup)
+    except (TypeError, ValueError):  # not a type numba fingerprints: typeof on every call
+        return numba.typeof(tup)
+    t = _TYPES.get(fp)
+    if t is None:
+        t = _TYPES[fp] = numba.typeof(tup)
+    return t

@@ -1,0 +1,95 @@
+"""A cold start compiled in two processes (footwell/numerics/compile_ahead.py).
+
+The second process compiles for the types it computes itself; they must be the ones a
+simulation then asks for, or its work is wasted (the run would still be right, compiling again).
+The end-to-end run, in fresh processes with an empty cache, is in
+tests/integration/test_compile_ahead_cold.py.
+"""
+
+import sys
+
+import pytest
+
+from footwell.numerics import compile_ahead as ca
+from footwell.numerics import integrators as integ
+from footwell.numerics.jacobian import jacobian_of_evaluated
+from footwell.numerics.rhs import outputs_into_kernel
+from footwell.physics.vehicle_pulse import analytic_pulse
+from footwell.simulation import Scenario, simulate
+
+
+def test_the_types_compiled_ahead_are_the_ones_simulations_use(model):
+    """A crash simulation (method bdf, outputs in the pipeline) compiles or loads only the
+    signatures compile_ahead compiles."""
+    from footwell.numerics.kernel_pointers import jacobian_pointer, types_of
+
+    problem = ca._default_problem()
+    expected = {integ.bdf_resume_kernel: ca._bdf_signature(*problem),
+                outputs_into_kernel: ca._outputs_signature(problem[0], problem[3], problem[2]),
+                jacobian_of_evaluated: jacobian_pointer(*types_of(problem[0].arrays, problem[3])).signature().args}
+    before = {d: set(d.overloads) for d in expected}
+    sc = Scenario(activations={"vasti": 0.3}, pulse=analytic_pulse("half_sine", 0.1, delta_v_m_per_s=9.7), impact_time_s=0.01,
+                  end_time_s=1.2)  # >= OutputPipeline.MIN_ROWS output rows
+    assert simulate(model, sc).success
+    for d, sig in expected.items():
+        assert sig in d.overloads, d.py_func.__qualname__
+        assert set(d.overloads) - before[d] <= {sig}, d.py_func.__qualname__
+
+
+def _fake_cache(folder, base, n_data):
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / f"{base}.nbi").write_bytes(b"index of " + base.encode())
+    for i in range(1, n_data + 1):
+        (folder / f"{base}.{i}.nbc").write_bytes(b"data %d" % i)
+
+
+def test_adopting_copies_only_kernels_this_cache_lacks(tmp_path, monkeypatch):
+    kernels = (jacobian_of_evaluated, integ.new_bdf_state, integ.bdf_resume_kernel)
+    here = tmp_path / "here"
+    there = tmp_path / "there"
+    files = {}
+    for d in kernels:
+        base = d.py_func.__qualname__ + "-1.py311"
+        _fake_cache(there, base, 2)
+        files[d.py_func.__qualname__] = {"index": str(there / f"{base}.nbi"),
+                                         "data": [str(there / f"{base}.{i}.nbc") for i in (1, 2)]}
+    _fake_cache(here, "bdf_resume_kernel-1.py311", 1)  # this process has its own: kept
+    (here / "bdf_resume_kernel-1.py311.nbi").write_bytes(b"mine")
+
+    def cache_files(d):
+        index = here / (d.py_func.__qualname__ + "-1.py311.nbi")
+        return index, sorted(here.glob(index.name[:-4] + ".*.nbc"))
+
+    monkeypatch.setattr(ca, "_cache_files", cache_files)
+    assert ca._adopt(files) == 2
+    assert (here / "jacobian_of_evaluated-1.py311.nbi").read_bytes() == b"index of jacobian_of_evaluated-1.py311"
+    assert (here / "new_bdf_state-1.py311.2.nbc").read_bytes() == b"data 2"
+    assert (here / "bdf_resume_kernel-1.py311.nbi").read_bytes() == b"mine"
+    assert not list(here.glob("*.tmp"))
+    assert ca._adopt(files) == 0  # all present now
+
+
+def test_switched_off_or_cached_starts_nothing(monkeypatch):
+    monkeypatch.setenv(ca.ENV_SWITCH, "0")
+    assert ca.compile_in_two_processes() == "off"
+    monkeypatch.setenv(ca.ENV_SWITCH, "1")
+    monkeypatch.setattr(ca, "_second_half_cached", lambda: True)
+    monkeypatch.setattr(ca.subprocess, "Popen", lambda *a, **k: pytest.fail("started a process"))
+    assert ca.compile_in_two_processes() == "cached"
+
+
+def test_a_failed_second_process_leaves_this_one_to_compile_alone(monkeypatch):
+    monkeypatch.setenv(ca.ENV_SWITCH, "1")
+    monkeypatch.setattr(ca, "_second_half_cached", lambda: False)
+    monkeypatch.setattr(ca, "compile_first_half", lambda problem=None: None)
+    real = ca.subprocess.Popen
+    monkeypatch.setattr(ca.subprocess, "Popen",
+                        lambda cmd, **k: real([sys.executable, "-c", "import sys; sys.exit('no compiler here')"], **k))
+    status = ca.compile_in_two_processes()
+    assert status.startswith("alone: the second process failed") and "no compiler here" in status
+
+
+def test_the_second_process_refuses_a_shared_cache(tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "elsewhere"))
+    assert ca.main(["--into", str(tmp_path / "private")]) == 2
+    assert "NUMBA_CACHE_DIR must be the --into folder" in capsys.readouterr().err

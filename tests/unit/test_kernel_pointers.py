@@ -1,0 +1,82 @@
+"""The state derivative and the Jacobian as function pointers (footwell/numerics/kernel_pointers.py):
+the compiled callers call the native functions, get what direct calls give, and the pointers
+are made once per pair of tuples."""
+
+import numba
+import numpy as np
+import pytest
+from numba import types
+from numba.experimental import function_type as ft
+
+from footwell.numerics import kernel_pointers as kp
+from footwell.numerics.jacobian import jacobian, jacobian_of_evaluated, new_jacobian_workspace
+from footwell.numerics.rhs import NOUT, evaluate, new_workspace, outputs_into
+from footwell.physics.vehicle_pulse import analytic_pulse
+from footwell.simulation import Scenario, design_state, make_inputs, simulate
+
+PULSE = analytic_pulse("half_sine", 0.1, delta_v_m_per_s=35 / 3.6)
+
+
+@pytest.fixture(scope="module")
+def crash(model):
+    sc = Scenario(activations={"vasti": 0.2, "soleus": 0.1}, pulse=PULSE, impact_time_s=0.01, end_time_s=0.06)
+    r = simulate(model, sc)
+    assert r.success
+    return sc, r, make_inputs(model, sc, sc.initial_state if sc.initial_state is not None else design_state(model))
+
+
+def test_numba_calls_the_native_functions_not_their_c_wrappers(model, crash):
+    """numba's unboxing of a first-class function asks _get_jit_address for a native address;
+    the hook answers it for kernel pointers (without it numba returns 0 and calls the C wrapper)."""
+    _, _, inp = crash
+    fe, fj = kp.pointers_for(model.arrays, inp)
+    for p, d in ((fe, evaluate), (fj, jacobian_of_evaluated)):
+        address = ft._get_jit_address(p, p.signature())
+        cres = d.overloads[p.signature().args]
+        assert address != 0 and address == cres.library.get_pointer_to_function(cres.fndesc.llvm_func_name)
+        assert ft._get_wrapper_address(p, p.signature()) == cres.library.get_pointer_to_function(cres.fndesc.llvm_cfunc_wrapper_name)
+        assert numba.typeof(p) is p.function_type
+
+
+def test_outputs_through_the_pointer_equal_direct_calls(model, crash):
+    _, r, inp = crash
+    ts, xs = r.t[::7].copy(), r.x[::7].copy()
+    res = np.empty((ts.size, NOUT))
+    outputs_into(ts, xs, model.arrays, inp, res)
+    ws, dx, row = new_workspace(), np.empty(xs.shape[1]), np.empty(NOUT)
+    for i in range(ts.size):
+        evaluate(ts[i], xs[i], model.arrays, inp, ws, dx, row)
+        assert np.array_equal(row, res[i])
+
+
+def test_jacobian_in_two_steps_equals_the_split_kernels(model, crash):
+    """jacobian() = evaluate + jacobian_of_evaluated, as the integrators call them."""
+    _, r, inp = crash
+    i = r.t.size // 2
+    x = r.x[i].copy()
+    J1, J2 = np.empty((24, 24)), np.empty((24, 24))
+    d1, d2 = np.empty(24), np.empty(24)
+    jws = new_jacobian_workspace()
+    assert jacobian(float(r.t[i]), x, model.arrays, inp, new_workspace(), jws, d1, J1) == 0
+    ws = new_workspace()
+    assert evaluate(float(r.t[i]), x, model.arrays, inp, ws, d2, jws.out1) == 0
+    assert jacobian_of_evaluated(float(r.t[i]), x, model.arrays, inp, ws, jws, d2, J2) == 0
+    assert np.array_equal(J1, J2) and np.array_equal(d1, d2)
+
+
+def test_pointers_are_made_once_per_pair_of_tuples(model, crash):
+    sc, _, inp = crash
+    a = kp.pointers_for(model.arrays, inp)
+    assert kp.pointers_for(model.arrays, inp) == a
+    inp2 = make_inputs(model, sc, design_state(model))  # new tuple, same types: same pointers
+    assert kp.pointers_for(model.arrays, inp2) == a
+
+
+def test_a_pointer_refuses_a_kernel_of_another_return_type():
+    @numba.njit
+    def half(x):
+        return x / 2.0
+
+    p = kp.KernelPointer(half, types.int64(types.float64))
+    with pytest.raises(TypeError, match="returns float64, not int64"):
+        p.__wrapper_address__()
