@@ -44,7 +44,7 @@ def _fake_cache(folder, base, n_data):
 
 
 def test_adopting_copies_only_kernels_this_cache_lacks(tmp_path, monkeypatch):
-    kernels = (jacobian_of_evaluated, integ.new_bdf_state, integ.bdf_resume_kernel)
+    kernels = ca._second_kernels()
     here = tmp_path / "here"
     there = tmp_path / "there"
     files = {}
@@ -61,9 +61,9 @@ def test_adopting_copies_only_kernels_this_cache_lacks(tmp_path, monkeypatch):
         return index, sorted(here.glob(index.name[:-4] + ".*.nbc"))
 
     monkeypatch.setattr(ca, "_cache_files", cache_files)
-    assert ca._adopt(files) == 2
+    assert ca._adopt(files) == 1
     assert (here / "jacobian_of_evaluated-1.py311.nbi").read_bytes() == b"index of jacobian_of_evaluated-1.py311"
-    assert (here / "new_bdf_state-1.py311.2.nbc").read_bytes() == b"data 2"
+    assert (here / "jacobian_of_evaluated-1.py311.2.nbc").read_bytes() == b"data 2"
     assert (here / "bdf_resume_kernel-1.py311.nbi").read_bytes() == b"mine"
     assert not list(here.glob("*.tmp"))
     assert ca._adopt(files) == 0  # all present now

@@ -11,8 +11,8 @@ compiled side by side:
 
 * :func:`compile_in_two_processes` starts a second Python process (``python -m
   footwell.numerics.compile_ahead --into DIR``) that compiles the Jacobian and the integrator
-  into a private cache folder DIR, while this process compiles the state derivative and the
-  output pass;
+  into a private cache folder DIR, while this process compiles the state derivative, the
+  output pass and the integrator state's constructor (the two shares take about as long);
 * when the second process is done, its cache files for those kernels are copied into this
   process's numba cache (only where this process has none for them), and their first calls
   load them from there as from any warm cache.
@@ -67,7 +67,10 @@ def _bdf_signature(model, sc, x0, inp):
     t_out = np.zeros(2)
     args = integrator_arguments(model.arrays, inp, opts, opts.atol_vector(), x0, 0.0, 0.1, t_out, np.zeros((2, x0.size)))
     mt, it = types_of(model.arrays, inp)
-    tail = (np.zeros(4), np.zeros((0, 3)), integ.new_bdf_state(x0.size), 2, evaluate_pointer(mt, it), jacobian_pointer(mt, it))
+    # the state as new_bdf_state makes it, built by its Python original (compiling it is this
+    # process's share, not the second's)
+    state = integ.new_bdf_state.py_func(x0.size)
+    tail = (np.zeros(4), np.zeros((0, 3)), state, 2, evaluate_pointer(mt, it), jacobian_pointer(mt, it))
     return tuple(numba.typeof(a) for a in args + tail)
 
 
@@ -81,29 +84,36 @@ def _outputs_signature(model, inp, x0):
     return tuple(numba.typeof(a) for a in args)
 
 
-def compile_second_half(problem=None) -> list:
-    """Compile the Jacobian, the BDF state's constructor and the BDF integrator (the second
-    process's share); returns their dispatchers."""
+def _second_kernels() -> tuple:
+    from footwell.numerics import integrators as integ
+    from footwell.numerics.jacobian import jacobian_of_evaluated
+
+    return jacobian_of_evaluated, integ.bdf_resume_kernel
+
+
+def compile_second_half(problem=None) -> tuple:
+    """Compile the Jacobian and the BDF integrator (the second process's share, about as long
+    as the first's); returns their dispatchers."""
     from footwell.numerics import integrators as integ
     from footwell.numerics.kernel_pointers import jacobian_pointer, types_of
 
     model, sc, x0, inp = problem or _default_problem()
     jacobian_pointer(*types_of(model.arrays, inp)).__wrapper_address__()  # compiles it
-    integ.new_bdf_state(x0.size)
     integ.bdf_resume_kernel.compile(_bdf_signature(model, sc, x0, inp))
-    from footwell.numerics.jacobian import jacobian_of_evaluated
-
-    return [jacobian_of_evaluated, integ.new_bdf_state, integ.bdf_resume_kernel]
+    return _second_kernels()
 
 
 def compile_first_half(problem=None) -> None:
-    """Compile the state derivative and the output pass (this process's share)."""
+    """Compile the state derivative, the output pass and the BDF state's constructor (this
+    process's share)."""
+    from footwell.numerics import integrators as integ
     from footwell.numerics.kernel_pointers import evaluate_pointer, types_of
     from footwell.numerics.rhs import outputs_into_kernel
 
     model, sc, x0, inp = problem or _default_problem()
     evaluate_pointer(*types_of(model.arrays, inp)).__wrapper_address__()  # compiles it
     outputs_into_kernel.compile(_outputs_signature(model, inp, x0))
+    integ.new_bdf_state(x0.size)
 
 
 def _cache_files(dispatcher) -> tuple[Path, list[Path]]:
@@ -116,10 +126,7 @@ def _cache_files(dispatcher) -> tuple[Path, list[Path]]:
 
 def _second_half_cached() -> bool:
     """True when this process's cache holds an index for every kernel of the second half."""
-    from footwell.numerics import integrators as integ
-    from footwell.numerics.jacobian import jacobian_of_evaluated
-
-    return all(_cache_files(d)[0].exists() for d in (jacobian_of_evaluated, integ.new_bdf_state, integ.bdf_resume_kernel))
+    return all(_cache_files(d)[0].exists() for d in _second_kernels())
 
 
 def compile_in_two_processes(log=None) -> str:
@@ -159,11 +166,8 @@ def compile_in_two_processes(log=None) -> str:
 def _adopt(files: dict) -> int:
     """Copy the second process's cache files into this process's cache, for every kernel of
     which this process has no index yet; returns how many kernels were copied."""
-    from footwell.numerics import integrators as integ
-    from footwell.numerics.jacobian import jacobian_of_evaluated
-
     n = 0
-    for d in (jacobian_of_evaluated, integ.new_bdf_state, integ.bdf_resume_kernel):
+    for d in _second_kernels():
         src = files.get(d.py_func.__qualname__)
         index, _ = _cache_files(d)
         if not src or index.exists():
