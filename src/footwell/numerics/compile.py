@@ -46,17 +46,26 @@ def _drop_stale_caches() -> None:
 
 _drop_stale_caches()
 
-#: Decorator for every compiled kernel: no Python objects, cached, GIL released.
-njit = numba.njit(cache=True, nogil=True, fastmath=False, error_model="numpy")
+#: Decorator for every compiled kernel: no Python objects, cached, GIL released. Without the C
+#: wrapper numba makes by default for calls from C (cfuncs, first-class functions): nothing
+#: calls these so, and for a kernel taking the model's tuple of ~50 arrays it is a sizeable
+#: part of its compiled code (only the two kernels the integrators call through pointers,
+#: ``njit_pointer_target``, keep it).
+njit = numba.njit(cache=True, nogil=True, fastmath=False, error_model="numpy", no_cfunc_wrapper=True)
 
 #: Decorator for the small helpers the state derivative calls in its loops: inlined into the
 #: caller by numba itself, so the arrays they take need no reference counting per call
 #: (measured: frames, mass matrix and Cholesky 0.84 -> 0.44 us).
-njit_inline = numba.njit(cache=True, nogil=True, fastmath=False, error_model="numpy", inline="always")
+njit_inline = numba.njit(cache=True, nogil=True, fastmath=False, error_model="numpy", inline="always", no_cfunc_wrapper=True)
 
 #: Decorator for the state derivative itself, which allocates nothing (its scratch arrays come
 #: in a Workspace): compiled without numba's reference-counting runtime, so that reading the
 #: ~50 arrays of its model, input and workspace tuples costs no atomic increments and
 #: decrements (measured: about 0.8 us of a 2.6 us evaluation). Such a function must not
 #: create arrays; numba refuses to compile it if it does.
-njit_noalloc = numba.njit(cache=True, nogil=True, fastmath=False, error_model="numpy", _nrt=False)
+njit_noalloc = numba.njit(cache=True, nogil=True, fastmath=False, error_model="numpy", _nrt=False, no_cfunc_wrapper=True)
+
+#: ``njit_noalloc`` with numba's C wrapper: for the state derivative and the Jacobian, which the
+#: integrators call as first-class functions (numerics/kernel_pointers.py; numba asks for the
+#: wrapper's address even where it calls the native function).
+njit_pointer_target = numba.njit(cache=True, nogil=True, fastmath=False, error_model="numpy", _nrt=False)

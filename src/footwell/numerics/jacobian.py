@@ -117,7 +117,7 @@ import numpy as np
 
 from footwell.model.assembly import LAW_FOOT, LAW_KNEE
 from footwell.model.layout import NMUS, NQ, NX
-from footwell.numerics.compile import njit, njit_inline, njit_noalloc
+from footwell.numerics.compile import njit, njit_inline, njit_noalloc, njit_pointer_target
 from footwell.numerics.contact_loads import corner_point
 from footwell.numerics.rhs import STATUS_OK, belt_rest_length_now, evaluate
 from footwell.physics.activation_dynamics import activation_interval, activation_now
@@ -371,7 +371,7 @@ def jacobian(t, x, m, inp, ws, jws, dx, J):
     return jacobian_of_evaluated(t, x, m, inp, ws, jws, dx, J)
 
 
-@njit_noalloc
+@njit_pointer_target
 def jacobian_of_evaluated(t, x, m, inp, ws, jws, dx, J):
     """J = df/dx into ``J`` (24, 24) at (t, x), right after ``evaluate(t, x, m, inp, ws, dx,
     jws.out1)`` returned STATUS_OK: it reads what that evaluation left in ``dx``, ``ws`` and

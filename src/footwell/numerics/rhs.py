@@ -22,7 +22,7 @@ import numpy as np
 from footwell.model.assembly import REGIONS, SURFACES
 from footwell.model.layout import NMUS, NX, STATE_NAMES  # noqa: F401 (re-exported)
 from footwell.model.schema import MUSCLE_NAMES
-from footwell.numerics.compile import njit, njit_inline, njit_noalloc
+from footwell.numerics.compile import njit, njit_inline, njit_noalloc, njit_pointer_target
 from footwell.numerics.linalg import cholesky_solve_inplace
 from footwell.numerics.contact_loads import contact_force_distal_of, corner_loads_grouped, segment_loads_grouped
 from footwell.physics.activation_dynamics import activation_interval, activation_now
@@ -132,7 +132,7 @@ def new_workspace():
     )
 
 
-@njit_noalloc
+@njit_pointer_target
 def evaluate(t, x, m, inp, ws, dx, out):
     """Write dx/dt into ``dx`` (24,) and, when ``out`` has room for them (NOUT,), the outputs
     into ``out``; pass a (1,) array for none. (A flag argument would be a literal constant at
