@@ -122,14 +122,15 @@ _WORKSPACE_TYPES: dict = {}
 
 def _workspace_type(kind: str):
     """numba type of a fresh evaluation ("rhs") or Jacobian ("jac") workspace, as the compiled
-    code makes them (its arrays are C-contiguous like numpy's)."""
+    code makes them: from their Python originals (numpy's arrays are C-contiguous like
+    numba's), so that typing a pointer compiles nothing."""
     if kind not in _WORKSPACE_TYPES:
         if kind == "rhs":
             from footwell.numerics.rhs import new_workspace
-            _WORKSPACE_TYPES[kind] = numba.typeof(new_workspace())
+            _WORKSPACE_TYPES[kind] = numba.typeof(new_workspace.py_func())
         else:
             from footwell.numerics.jacobian import new_jacobian_workspace
-            _WORKSPACE_TYPES[kind] = numba.typeof(new_jacobian_workspace())
+            _WORKSPACE_TYPES[kind] = numba.typeof(new_jacobian_workspace.py_func())
     return _WORKSPACE_TYPES[kind]
 
 
