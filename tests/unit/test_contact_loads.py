@@ -339,26 +339,3 @@ def test_grouped_equals_per_point_with_points_in_the_corner(model, rng):
         np.testing.assert_allclose(pen_grp, pen_ref, rtol=0, atol=1e-12)
         n_wedge += bool(wedge_points(A, pose, x))
     assert n_wedge > 250
-
-
-def test_sums_distal_of_the_femur_cut_equal_the_per_point_reference(model, rng):
-    """The femur load cells' contact force, summed by the grouped passes along the way
-    (Workspace.distal_f), equals the per-point reference contact_force_distal_of, with the knee
-    bolster loaded and the corner contact on; the other segments' sums stay zero."""
-    from footwell.numerics.contact_loads import contact_force_distal_of
-
-    mk = model.with_overrides({"knee.bolster.enabled": True, "knee.bolster.gap_m": 0.0, **CORNER_ON})
-    A = mk.arrays
-    xs = random_states(mk, rng, 200)
-    xs[:, 0] += 0.03
-    inp = make_inputs(mk, Scenario(activations={"vasti": 0.3}, pulse=default_pulse(mk)), xs[0])
-    ws, out = new_workspace(), np.empty(NOUT)
-    n_loaded = 0
-    for x in xs:
-        evaluate(rng.uniform(0.0, 0.3), x, A, inp, ws, np.empty(24), out)
-        for thigh in (1, 4):
-            ref = np.array(contact_force_distal_of(A, thigh, A.fem_cut_y, ws.cs, ws.sn, ws.origin, ws.omega, ws.ovel, ws.pose))
-            np.testing.assert_allclose(ws.distal_f[thigh], ref, rtol=0, atol=1e-9 * (1.0 + np.abs(ref).max()))
-            n_loaded += np.abs(ref).max() > 10.0
-        assert np.all(ws.distal_f[[0, 2, 3, 5, 6]] == 0.0)
-    assert n_loaded > 50  # the comparison is not between zeros

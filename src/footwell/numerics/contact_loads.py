@@ -206,22 +206,18 @@ def contact_loads_grouped(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, o
     """Same loads, outputs and returns as :func:`contact_loads_per_point`, summed group by group
     (another order of the same sums): :func:`segment_loads_grouped`, then, only when there are
     corners (contact.corner_contact on), :func:`corner_loads_grouped` in a pass of its own."""
-    # (no sums distal of a cut: seg_mo and seg_f stand in for its arrays, which are not touched)
-    max_pen_foot, max_pen_seat = segment_loads_grouped(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, out, want_out, o_reg,
-                                                       False, seg_mo, seg_f)
+    max_pen_foot, max_pen_seat = segment_loads_grouped(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, out, want_out, o_reg)
     if m.corners.shape[0] > 0:
-        pf, ps = corner_loads_grouped(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, out, want_out, o_reg, False, seg_mo, seg_f)
+        pf, ps = corner_loads_grouped(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, out, want_out, o_reg)
         max_pen_foot = max(max_pen_foot, pf)
         max_pen_seat = max(max_pen_seat, ps)
     return max_pen_foot, max_pen_seat
 
 
 @njit_noalloc
-def segment_loads_grouped(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, out, want_out, o_reg, want_distal, distal_cut, distal_f):
+def segment_loads_grouped(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, out, want_out, o_reg):
     """The segment contacts of :func:`contact_loads_grouped`, group by group (the whole sum
-    without corners). With ``want_distal``, also adds to distal_f[s] (N, (NSEG, 2)) the force on
-    the points of segment s whose local y is below distal_cut[s] (m; -inf: none), the sum of
-    :func:`contact_force_distal_of` (the femur load cell's)."""
+    without corners)."""
     frame = m.surf_frame
     groups = m.cp_groups
     fl = m.foot_law
@@ -249,9 +245,6 @@ def segment_loads_grouped(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, o
         sfn = 0.0
         smo = 0.0
         deepest = 0.0
-        cut = distal_cut[s] if want_distal else -math.inf
-        dfx = 0.0
-        dfy = 0.0
         for j in range(groups[g, 2], groups[g, 3]):
             ux = pose[j, 2]
             uy = pose[j, 3]
@@ -287,9 +280,6 @@ def segment_loads_grouped(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, o
                     fy = fn * ny + ft * uy
                     sfx += fx
                     sfy += fy
-                    if cp_xy[i, 1] < cut:
-                        dfx += fx
-                        dfy += fy
                     sfn += fn
                     smo += lx * fy - ly * fx  # about the segment origin; shifted below
             elif cp_law[i0] == LAW_KNEE:
@@ -313,9 +303,6 @@ def segment_loads_grouped(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, o
                     fy = fn * ny + ft * uy
                     sfx += fx
                     sfy += fy
-                    if cp_xy[i, 1] < cut:
-                        dfx += fx
-                        dfy += fy
                     sfn += fn
                     smo += lx * fy - ly * fx
             else:
@@ -338,17 +325,11 @@ def segment_loads_grouped(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, o
                     fy = fn * ny + ft * uy
                     sfx += fx
                     sfy += fy
-                    if cp_xy[i, 1] < cut:
-                        dfx += fx
-                        dfy += fy
                     sfn += fn
                     smo += lx * fy - ly * fx
         seg_f[s, 0] += sfx
         seg_f[s, 1] += sfy
         seg_mo[s] += smo + ox * sfy - oy * sfx
-        if want_distal:
-            distal_f[s, 0] += dfx
-            distal_f[s, 1] += dfy
         if cp_law[i0] == LAW_FOOT:
             max_pen_foot = max(max_pen_foot, deepest)
         else:
@@ -362,12 +343,11 @@ def segment_loads_grouped(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, o
 
 
 @njit_noalloc
-def corner_loads_grouped(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, out, want_out, o_reg, want_distal, distal_cut, distal_f):
+def corner_loads_grouped(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, out, want_out, o_reg):
     """The corner contacts of :func:`contact_loads_grouped`, group by group: for every group
     whose surfaces include both of a corner's, one test of the first surface's along per point
     (which almost every point fails), and the corner's load where it is in the wedge. Adds to
-    seg_f, seg_mo and the region outputs (and, with ``want_distal``, to distal_f as
-    :func:`segment_loads_grouped` does); returns the deepest foot and seat corner penetrations."""
+    seg_f, seg_mo and the region outputs; returns the deepest foot and seat corner penetrations."""
     groups = m.cp_groups
     cp_xy = m.cp_xy
     max_pen_foot = 0.0
@@ -390,9 +370,6 @@ def corner_loads_grouped(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, ou
             sfn = 0.0
             smo = 0.0
             deepest = 0.0
-            cut = distal_cut[s] if want_distal else -math.inf
-            dfx = 0.0
-            dfy = 0.0
             for i in range(i0, i1):
                 lx = c * cp_xy[i, 0] - sg * cp_xy[i, 1]
                 ly = sg * cp_xy[i, 0] + c * cp_xy[i, 1]
@@ -404,15 +381,9 @@ def corner_loads_grouped(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, ou
                 sfy += fy
                 sfn += fn
                 smo += lx * fy - ly * fx
-                if cp_xy[i, 1] < cut:
-                    dfx += fx
-                    dfy += fy
             seg_f[s, 0] += sfx
             seg_f[s, 1] += sfy
             seg_mo[s] += smo + ox * sfy - oy * sfx
-            if want_distal:
-                distal_f[s, 0] += dfx
-                distal_f[s, 1] += dfy
             if m.cp_law[i0] == LAW_FOOT:
                 max_pen_foot = max(max_pen_foot, deepest)
             else:
@@ -430,9 +401,8 @@ def contact_force_distal_of(m, s, y_cut, cs, sn, origin, omega, ovel, pose):
     """The summed contact force (fx, fy) (N) on the points of segment ``s`` whose local y is below
     ``y_cut`` (distal of a cut across the segment at local y = y_cut; the thigh's y runs from 0
     at the hip to minus its length at the knee). The same laws and friction as
-    :func:`contact_loads_per_point`, point by point, corners included: the reference for the
-    femur load cell's sums, which the grouped passes now make along the way (want_distal),
-    tested against it in tests/unit/test_knee_bolster.py."""
+    :func:`contact_loads_per_point`, point by point, corners included. Used for the femur load cell's output only
+    (the state derivative does not call it)."""
     cp_seg = m.cp_seg
     cp_xy = m.cp_xy
     fx_sum = 0.0

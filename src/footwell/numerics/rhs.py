@@ -24,7 +24,7 @@ from footwell.model.layout import NMUS, NX, STATE_NAMES  # noqa: F401 (re-export
 from footwell.model.schema import MUSCLE_NAMES
 from footwell.numerics.compile import njit, njit_inline, njit_noalloc, njit_pointer_target
 from footwell.numerics.linalg import cholesky_solve_inplace
-from footwell.numerics.contact_loads import corner_loads_grouped, segment_loads_grouped
+from footwell.numerics.contact_loads import contact_force_distal_of, corner_loads_grouped, segment_loads_grouped
 from footwell.physics.activation_dynamics import activation_interval, activation_now
 from footwell.physics.contact_laws import belt_force, belt_tension, pretensioner_pull_in
 from footwell.physics.intrusion import NPOSE, intrusion_now, surface_poses
@@ -118,10 +118,7 @@ Workspace = namedtuple(
     "Workspace",
     ["theta", "omega", "origin", "ovel", "cs", "sn", "M", "C", "com", "com_bias", "seg_f", "seg_mo", "Q", "acc", "crba", "jac",
      # the interior surfaces' poses at the evaluation's time (physics.intrusion.surface_poses)
-     "pose",
-     # the femur load cells' cut (local y of each thigh, -inf for the other segments) and the
-     # contact force on each segment's points distal of it (outputs only)
-     "distal_cut", "distal_f"],
+     "pose"],
 )
 
 
@@ -132,7 +129,6 @@ def new_workspace():
         np.empty(NSEG), np.empty(NSEG), np.empty((NSEG, 2)), np.empty((NSEG, 2)), np.empty(NSEG), np.empty(NSEG),
         np.empty((NQ, NQ)), np.empty(NQ), np.empty((NSEG, 2)), np.empty((NSEG, 2)), np.empty((NSEG, 2)), np.empty(NSEG),
         np.empty(NQ), np.empty(NQ), np.empty((9, NSEG)), np.empty((2, NQ)), np.empty((len(SURFACES), NPOSE)),
-        np.empty(NSEG), np.empty((NSEG, 2)),
     )
 
 
@@ -170,17 +166,9 @@ def evaluate(t, x, m, inp, ws, dx, out):
         seg_f[s, 1] = fy
         seg_mo[s] = com[s, 0] * fy
 
-    distal_cut = ws.distal_cut
-    distal_f = ws.distal_f
     if want_out:
         for i in range(out.shape[0]):
             out[i] = 0.0
-        for s in range(NSEG):
-            distal_cut[s] = -math.inf
-            distal_f[s, 0] = 0.0
-            distal_f[s, 1] = 0.0
-        for leg in range(2):
-            distal_cut[1 + 3 * leg] = m.fem_cut_y  # the thighs (femur_outputs)
 
     # ---- interior motion; surface j is the line from (sx, sy) with unit tangent (ux, uy) and
     # normal (-uy, ux) pointing to the occupant side, moving with the car by vd and, with the
@@ -191,11 +179,9 @@ def evaluate(t, x, m, inp, ws, dx, out):
 
     # ---- contact points ----
     # (contact_loads_grouped's two passes, called here so that without corners nothing is added)
-    max_pen_foot, max_pen_seat = segment_loads_grouped(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, out, want_out, _O_REG,
-                                                       want_out, distal_cut, distal_f)
+    max_pen_foot, max_pen_seat = segment_loads_grouped(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, out, want_out, _O_REG)
     if m.corners.shape[0] > 0:
-        pen_f, pen_s = corner_loads_grouped(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, out, want_out, _O_REG,
-                                            want_out, distal_cut, distal_f)
+        pen_f, pen_s = corner_loads_grouped(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, out, want_out, _O_REG)
         max_pen_foot = max(max_pen_foot, pen_f)
         max_pen_seat = max(max_pen_seat, pen_s)
 
@@ -368,7 +354,7 @@ def evaluate(t, x, m, inp, ws, dx, out):
         out[_O_VEH + 2] = va
         out[_O_VEH + 3] = com[0, 0]
         out[_O_VEH + 4] = com[0, 1]
-        femur_outputs(m, rhs, cs, sn, origin, omega, com, com_bias, seg_f, distal_f, jac, out)
+        femur_outputs(m, rhs, cs, sn, origin, omega, ovel, com, com_bias, seg_f, pose, jac, out)
         # knee clearance: the knee centre's signed distance from the bolster's knee-centre line
         # (= the knee surface's distance from the bolster face), positive in the cabin
         kx = -pose[_S_KNEE, 3]
@@ -395,7 +381,7 @@ def evaluate(t, x, m, inp, ws, dx, out):
 
 
 @njit_noalloc
-def femur_outputs(m, qdd, cs, sn, origin, omega, com, com_bias, seg_f, distal_f, jac, out):
+def femur_outputs(m, qdd, cs, sn, origin, omega, ovel, com, com_bias, seg_f, pose, jac, out):
     """Femur axial force at the load cell of each leg, like a Hybrid III femur load cell.
 
     Cut the thigh at local y = m.fem_cut_y (mid-thigh). The force F_cut (N) that the proximal
@@ -408,7 +394,7 @@ def femur_outputs(m, qdd, cs, sn, origin, omega, com, com_bias, seg_f, distal_f,
     accelerations), F_ext every external force on the part: gravity, the contact loads on the
     shank and foot (``seg_f`` of the shank holds them summed with the foot's, after
     generalized_forces_from_segment_loads) and on the thigh's points distal of the cut (the knee
-    bolster and the distal seat-pan points; ``distal_f``, summed by the contact passes). D holds m.fem_distal_mass with its centre of mass at
+    bolster and the distal seat-pan points). D holds m.fem_distal_mass with its centre of mass at
     local (0, m.fem_distal_com_y). The femur force is F_cut . d, d the unit vector from hip to
     knee: positive in compression (the proximal femur pushing the distal part away from the hip).
 
@@ -447,7 +433,7 @@ def femur_outputs(m, qdd, cs, sn, origin, omega, com, com_bias, seg_f, distal_f,
         fy += md * ay
         # external forces: shank and foot (seg_f[k] is their subtree sum, gravity included),
         # gravity on D, contacts on the thigh's points distal of the cut
-        cx, cy = distal_f[t, 0], distal_f[t, 1]  # summed by the contact passes (contact_force_distal_of's sum)
+        cx, cy = contact_force_distal_of(m, t, m.fem_cut_y, cs, sn, origin, omega, ovel, pose)
         fx -= seg_f[k, 0] + cx
         fy -= seg_f[k, 1] + cy - md * g
         dx = origin[k, 0] - origin[t, 0]
