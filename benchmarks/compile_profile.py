@@ -5,7 +5,9 @@ is compiled) and prints the total wall time, the time numba spent compiling, and
 function's own compilation time (its callees' compilations, which nest inside, subtracted),
 measured with numba's compile events (``numba.core.event``, kind ``numba:compile``). With
 ``--passes``, also numba's pass timings summed over the kernels (type inference, lowering, ...),
-which include the callees compiled during a pass.
+which include the callees compiled during a pass. With ``--second-share``, the share that
+``footwell.numerics.compile_ahead`` gives its second process, compiled alone in this one (OUT_DIR
+unused).
 """
 
 from __future__ import annotations
@@ -60,16 +62,23 @@ def main(argv=None) -> int:
     ap.add_argument("out", help="a new folder for reproduce's outputs")
     ap.add_argument("--passes", action="store_true", help="also numba's pass timings")
     ap.add_argument("--most", type=int, default=25)
+    ap.add_argument("--second-share", action="store_true",
+                    help="profile the compile-ahead second process's share alone (numerics/compile_ahead.py) instead of reproduce")
     args = ap.parse_args(argv)
     listener = _OwnTime()
     event.register("numba:compile", listener)
-    from footwell.cli.main import main as cli
-
     t0 = time.perf_counter()
-    try:
-        cli(["reproduce", "--out", args.out])
-    except SystemExit:
-        pass
+    if args.second_share:
+        from footwell.numerics.compile_ahead import compile_second_half
+
+        compile_second_half()
+    else:
+        from footwell.cli.main import main as cli
+
+        try:
+            cli(["reproduce", "--out", args.out])
+        except SystemExit:
+            pass
     wall = time.perf_counter() - t0
     print(f"total {wall:.1f} s, of which numba compiling {sum(listener.own.values()):.1f} s; own compile time per function:")
     for name, s in listener.own.most_common(args.most):
