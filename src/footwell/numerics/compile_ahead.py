@@ -17,9 +17,9 @@ compiled side by side:
   process's numba cache (only where this process has none for them), and their first calls
   load them from there as from any warm cache.
 
-The kernels are compiled for the types of the default model and a default crash (the types of
-every model and scenario footwell builds; the test
-tests/unit/test_compile_ahead.py checks they are the ones a simulation uses). Whatever goes
+The kernels are compiled for the types of the default model and a default crash. Other models
+and scenarios have the same types (footwell builds their arrays with fixed dtypes and ranks);
+tests/unit/test_compile_ahead.py checks that a crash simulation asks for these very ones. Whatever goes
 wrong in the second process (it fails, is killed, or compiles other types) costs only time:
 this process then compiles what it needs itself, as before. Nothing is started when the
 kernels are in the cache already, or with ``FOOTWELL_COMPILE_AHEAD=0``.

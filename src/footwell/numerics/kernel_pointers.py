@@ -3,15 +3,19 @@
 numba links the compiled code of every compiled callee into each compiled caller, and optimises
 it and generates machine code for it there once more. The state derivative
 (:func:`footwell.numerics.rhs.evaluate`) and the Jacobian
-(:func:`footwell.numerics.jacobian.jacobian_of_evaluated`) are the two largest kernels, and the
-BDF integrator, the Rosenbrock integrator and the output pass all call them, so a cold start
-compiled the state derivative's code four times over. The integrators on the paper's path and
-the output pass therefore take them as *first-class function* arguments (numba's
-``FunctionType``): a call through the pointer is a direct call of the native function (see
-:func:`_install_native_address_hook`), plus about 35 us per call of the integrator from Python
-(numba unpickles each pointer's signature to unbox it), and each of the three is compiled on its own,
-once, with no dependence on the others' compiled code. That also lets them be compiled in two
-processes side by side (footwell.numerics.compile_ahead).
+(:func:`footwell.numerics.jacobian.jacobian_of_evaluated`) are the two largest kernels; the
+Jacobian, the BDF integrator and the output pass all called the state derivative, so a cold
+start compiled its code four times over. The BDF integrator (the default) and the output pass
+therefore take the two as *first-class function* arguments (numba's ``FunctionType``), and each
+of the four is compiled on its own, once, with no dependence on the others' compiled code; that
+also lets them be compiled in two processes side by side (footwell.numerics.compile_ahead). The
+other integrators (Rosenbrock, BS3, DOPRI5; off the paper's path) still call them directly.
+
+A call through a pointer is a call of the native function (see
+:func:`_install_native_address_hook`); in a loop of evaluations alone it is as fast as a direct
+call, while in the BDF integrator it cost about 4 % of the braking integration (the caller is no
+longer optimised together with its callee; docs/performance.md, fourth round). Each call of a
+kernel from Python costs about 7 us more per pointer argument, for numba's unboxing of it.
 
 A :class:`KernelPointer` is numba's wrapper-address protocol: typing needs only its signature,
 so a caller compiles without the callee being compiled; the callee is compiled (or loaded from
