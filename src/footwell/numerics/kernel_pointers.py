@@ -71,7 +71,7 @@ class KernelPointer(WrapperAddressProtocol):
     def jit_address(self):
         """The native function's address: numba calls it directly, with its own calling
         convention, as it calls a compiled callee (the C wrapper in between copies every argument
-        twice: measured +0.27 us per state-derivative call in the braking simulation)."""
+        once more; docs/performance.md, fourth round)."""
         if self._jit_address is None:
             cres = self._compiled()
             self._jit_address = cres.library.get_pointer_to_function(cres.fndesc.llvm_func_name)
@@ -120,7 +120,26 @@ def _typeof_kernel_pointer(val, c):
     every call of a kernel that takes it: about 12 us each)."""
     return val.function_type
 
-_POINTERS: dict = {}
+
+class _ByIdentity:
+    """A memo keyed by the identity of two objects; it holds them, so their ids stay theirs
+    while remembered (cleared once it holds ``limit`` entries)."""
+
+    def __init__(self, limit: int):
+        self._d: dict = {}
+        self._limit = limit
+
+    def get(self, a, b):
+        hit = self._d.get((id(a), id(b)))
+        return hit[2] if hit is not None and hit[0] is a and hit[1] is b else None
+
+    def put(self, a, b, value):
+        if len(self._d) >= self._limit:
+            self._d.clear()
+        self._d[(id(a), id(b))] = (a, b, value)
+        return value
+
+
 _WORKSPACE_TYPES: dict = {}
 
 
@@ -138,65 +157,50 @@ def _workspace_type(kind: str):
     return _WORKSPACE_TYPES[kind]
 
 
-def _pointer(dispatcher, argtypes):
-    key = (dispatcher, argtypes)
-    p = _POINTERS.get(key)
-    if p is None:
-        p = _POINTERS[key] = KernelPointer(dispatcher, STATUS_TYPE(*argtypes))
-    return p
-
-
-_BY_TYPES: dict = {}
+# by the identity of the (interned) numba types: hashing these large types costs ~0.1 ms
+_EVALUATE_POINTERS = _ByIdentity(limit=64)
+_JACOBIAN_POINTERS = _ByIdentity(limit=64)
 
 
 def evaluate_pointer(m_type, inp_type) -> KernelPointer:
     """``evaluate(t, x, m, inp, ws, dx, out)`` for the model-array and input types given."""
-    key = ("rhs", id(m_type), id(inp_type))  # numba interns types; hashing these large ones costs ~0.1 ms
-    hit = _BY_TYPES.get(key)
-    if hit is not None and hit[0] is m_type and hit[1] is inp_type:
-        return hit[2]
-    from footwell.numerics.rhs import evaluate
+    p = _EVALUATE_POINTERS.get(m_type, inp_type)
+    if p is None:
+        from footwell.numerics.rhs import evaluate
 
-    p = _pointer(evaluate, (types.float64, VECTOR, m_type, inp_type, _workspace_type("rhs"), VECTOR, VECTOR))
-    _BY_TYPES[key] = (m_type, inp_type, p)
+        args = (types.float64, VECTOR, m_type, inp_type, _workspace_type("rhs"), VECTOR, VECTOR)
+        p = _EVALUATE_POINTERS.put(m_type, inp_type, KernelPointer(evaluate, STATUS_TYPE(*args)))
     return p
 
 
 def jacobian_pointer(m_type, inp_type) -> KernelPointer:
     """``jacobian_of_evaluated(t, x, m, inp, ws, jws, dx, J)`` for the types given."""
-    key = ("jac", id(m_type), id(inp_type))
-    hit = _BY_TYPES.get(key)
-    if hit is not None and hit[0] is m_type and hit[1] is inp_type:
-        return hit[2]
-    from footwell.numerics.jacobian import jacobian_of_evaluated
+    p = _JACOBIAN_POINTERS.get(m_type, inp_type)
+    if p is None:
+        from footwell.numerics.jacobian import jacobian_of_evaluated
 
-    p = _pointer(jacobian_of_evaluated, (types.float64, VECTOR, m_type, inp_type, _workspace_type("rhs"),
-                                         _workspace_type("jac"), VECTOR, MATRIX))
-    _BY_TYPES[key] = (m_type, inp_type, p)
+        args = (types.float64, VECTOR, m_type, inp_type, _workspace_type("rhs"), _workspace_type("jac"), VECTOR, MATRIX)
+        p = _JACOBIAN_POINTERS.put(m_type, inp_type, KernelPointer(jacobian_of_evaluated, STATUS_TYPE(*args)))
     return p
 
 
 def types_of(m, inp):
-    """numba types of a model-array tuple and an input tuple (typeof walks every field: about
-    0.8 ms, so :func:`pointers_for` keeps them per pair of tuples)."""
-    return numba.typeof(m), numba.typeof(inp)
+    """numba types of a model-array tuple and an input tuple (see :func:`_type_of`)."""
+    return _type_of(m), _type_of(inp)
 
 
-_BY_TUPLES: dict = {}
+# by the identity of the tuples: a simulation calls its integrator and output pass dozens of
+# times with the same two (the inputs of up to 256 simulations stay alive here)
+_BY_TUPLES = _ByIdentity(limit=256)
 
 
 def pointers_for(m, inp) -> tuple[KernelPointer, KernelPointer]:
-    """(evaluate, jacobian_of_evaluated) pointers for these very tuples, remembered by identity
-    (a simulation calls its integrator and output pass dozens of times with the same two)."""
-    key = (id(m), id(inp))
-    hit = _BY_TUPLES.get(key)
-    if hit is not None and hit[0] is m and hit[1] is inp:
-        return hit[2], hit[3]
-    fe, fj = evaluate_pointer(_type_of(m), _type_of(inp)), jacobian_pointer(_type_of(m), _type_of(inp))
-    if len(_BY_TUPLES) > 256:  # ids are reused once tuples are freed; the identity check above guards that
-        _BY_TUPLES.clear()
-    _BY_TUPLES[key] = (m, inp, fe, fj)  # holds the tuples, so their ids stay theirs while remembered
-    return fe, fj
+    """(evaluate, jacobian_of_evaluated) pointers for these model-array and input tuples."""
+    hit = _BY_TUPLES.get(m, inp)
+    if hit is None:
+        mt, it = types_of(m, inp)
+        hit = _BY_TUPLES.put(m, inp, (evaluate_pointer(mt, it), jacobian_pointer(mt, it)))
+    return hit
 
 
 _TYPES: dict = {}

@@ -23,6 +23,7 @@ from footwell.model.assembly import REGIONS, SURFACES
 from footwell.model.layout import NMUS, NX, STATE_NAMES  # noqa: F401 (re-exported)
 from footwell.model.schema import MUSCLE_NAMES
 from footwell.numerics.compile import njit, njit_inline, njit_noalloc, njit_pointer_target
+from footwell.numerics.kernel_pointers import pointers_for
 from footwell.numerics.linalg import cholesky_solve_inplace
 from footwell.numerics.contact_loads import contact_force_distal_of, corner_loads_grouped, segment_loads_grouped
 from footwell.physics.activation_dynamics import activation_interval, activation_now
@@ -501,8 +502,6 @@ def outputs_into(ts, xs, m, inp, res):
     """Write the outputs at the states xs (n, 24) and times ts (n,) into the rows of res (n, NOUT).
     (A Python function: the compiled loop calls evaluate through a pointer, so that the state
     derivative's code is compiled once, not once more inside the loop.)"""
-    from footwell.numerics.kernel_pointers import pointers_for
-
     outputs_into_kernel(ts, xs, m, inp, res, pointers_for(m, inp)[0])
 
 
