@@ -445,8 +445,8 @@ class OutputPipeline:
     it integrates on (:func:`run_integrator` with method ``bdf`` hands them over in chunks).
     Every sample is independent and the compiled output pass releases the GIL, so the outputs
     are identical to one pass after the integration. The worker takes a hand-over at a time,
-    and WORKER_ROWS rows at a time once the integration has ended; :meth:`finish` takes its share of what is left, in the caller's thread, and waits for
-    the worker."""
+    and WORKER_ROWS rows at a time once the integration has ended; :meth:`finish` takes its
+    share of what is left, in the caller's thread, and waits for the worker."""
 
     #: fewer rows than this: one pass after the integration (a thread costs more than it saves)
     MIN_ROWS = 1000
