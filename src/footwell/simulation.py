@@ -195,6 +195,8 @@ def make_inputs(model, scenario: Scenario, x0: np.ndarray):
         disp = pulse.displacement_m()
     tab = tuple(np.ascontiguousarray(v, float) for v in scenario.activation_table())
     intr = tuple(np.ascontiguousarray(v, float) for v in scenario.intrusion_table(model.params))
+    if intr[0].size == 0:
+        intr = (None, None, None)  # off: a type of its own, compiled without intrusion's code
     rest = belt_rest_lengths(model, x0)
     return Inputs(
         scenario.activation_vector(),
@@ -221,7 +223,8 @@ def belt_stiffness(model, rest: np.ndarray) -> np.ndarray:
 def restraint_inputs(model, rest: np.ndarray, t_impact: float) -> tuple:
     """The restraint options' fields of :data:`~footwell.numerics.rhs.Inputs` (issue 13), from the
     restraints parameter file: (belt_damping_on, belt_damping, pretension_on, pretension_pull_in,
-    pretension_t_fire, pretension_duration, limiter_on, belt_force_limit).
+    pretension_t_fire, pretension_duration, limiter_on, belt_force_limit); the three tables
+    (belt_damping, pretension_pull_in, belt_force_limit) are None when no option is on.
 
     Belt damping c = 2 zeta sqrt(k m_HAT) per belt (N s/m), k the paper's stiffness at the rest
     length ``rest`` and m_HAT the HAT segment's mass; the pretensioner fires at ``t_impact`` plus
@@ -245,7 +248,13 @@ def restraint_inputs(model, rest: np.ndarray, t_impact: float) -> tuple:
                                                   f"rest length {rest[b]:.4f} m (the anchor-to-attachment distance plus contact.belts.{name}.slack_m); "
                                                   f"allowed: a pull-in below {rest[b]:.4f} m", key=f"restraints.pretensioner.{name}_pull_in_m")])
     limit = np.array([ll["lap_force_N"] if ll["lap_limited"] else math.inf, ll["shoulder_force_N"]], dtype=np.float64)
-    return (bool(bd["enabled"]), np.ascontiguousarray(damping, float), bool(pt["enabled"]), pull,
+    if not (bd["enabled"] or pt["enabled"] or ll["enabled"]):
+        # none on: the three tables None, a type of their own, so that numba compiles the
+        # paper's belts without the options' code (numerics/rhs.py belt_tension_now)
+        damping = pull = limit = None
+    else:
+        damping = np.ascontiguousarray(damping, float)
+    return (bool(bd["enabled"]), damping, bool(pt["enabled"]), pull,
             float(t_impact + pt["fire_after_impact_s"]), float(pt["duration_s"]), bool(ll["enabled"]), limit)
 
 

@@ -82,7 +82,7 @@ def contact_potential(A, x):
                     e += 0.5 * A.cp_k[i] * p * p
     # points in a corner's wedge (contact.corner_contact): the same potentials of d = |P - C|
     # (corners need the surfaces at rest: no intrusion in these tests)
-    if A.corners.shape[0]:
+    if A.corners is not None and A.corners.shape[0]:
         from corner_helpers import wedge_points
 
         pose = resting_poses(A)
@@ -205,7 +205,7 @@ def test_energy_is_conserved_with_a_heel_in_the_corner(model):
     t_out = np.linspace(0.0, 1.0, n)
     drift = {}
     for on in (True, False):
-        arrays = A if on else A._replace(corner_contact=False, corners=np.zeros((0, 2), dtype=np.int64))
+        arrays = A if on else A._replace(corner_contact=False, corners=None)
         x_out = np.zeros((n, 24))
         res = dopri5(0.0, x0, 1.0, t_out, arrays, inp, 1e-11, np.full(24, 1e-13), 0.0, 1e-3, 10**8, np.full(24, 1e6), x_out)
         assert res[0] == SUCCESS and res[1] == n

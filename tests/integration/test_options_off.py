@@ -63,7 +63,7 @@ def test_which_points_enter_the_corner_wedge_in_the_reproduction(model):
     from footwell.simulation import Scenario, design_state, make_inputs, simulate
 
     A = model.arrays
-    assert A.corners.shape[0] == 0  # off
+    assert A.corners is None  # off (a type: compiled without the corner code)
     probe = A._replace(corner_contact=True, corners=surface_corners(A.surfaces))
     opt = braking_optimum(model)
     bsc = Scenario(name="braking", activations=dict(opt.activations), initial_state=design_state(model), pulse=None,

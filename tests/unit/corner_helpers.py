@@ -35,6 +35,8 @@ def point_positions(A, x):
 def wedge_points(A, pose, x):
     """[(point, corner k, d = |P - C|)] of the points in a corner's wedge (behind both lines,
     beyond a's end, before b's start, both surfaces in the point's range, ends together, concave)."""
+    if A.corners is None:  # the corner contact off
+        return []
     p, _ = point_positions(A, x)
     rows = []
     for k, (a, b) in enumerate(A.corners):

@@ -87,7 +87,7 @@ def switch_signature(A, inp, t, x):
                       np.where(knee, A.cp_k * pen + A.cp_c * pen * pr, A.cp_k * pen + A.cp_c * pr))
         inside = (along >= 0.0) & (along <= length) & (dist < 0.0)
         sig += [along[on] >= 0.0, along[on] <= length, dist[on] < 0.0, (inside & (fn > 0.0))[on]]
-    if A.corners.shape[0]:
+    if A.corners is not None and A.corners.shape[0]:
         # corners (contact.corner_contact): per point that may touch both surfaces, in the wedge and
         # its force above the clamp (the wedge's edges are the segments' along switches above)
         from corner_helpers import corner_contacts

@@ -183,7 +183,7 @@ def test_the_vehicle_file_has_one_corner_and_it_is_off_by_default(model):
     from footwell.model.assembly import SURFACES, surface_corners
 
     A = model.arrays
-    assert A.corners.shape == (0, 2)
+    assert A.corners is None  # off: a type, compiled without the corner code
     corners = surface_corners(A.surfaces)
     assert corners.tolist() == [[SURFACES.index("floorpan"), SURFACES.index("toepan")]]
     assert np.hypot(*(A.surfaces[3, 2:4] - A.surfaces[2, 0:2])) > 0.02

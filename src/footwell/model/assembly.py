@@ -46,7 +46,9 @@ ModelArrays = namedtuple(
         "cp_seg", "cp_xy", "cp_law", "cp_region", "cp_surf_lo", "cp_surf_hi", "cp_k", "cp_c", "cp_groups",
         "foot_law", "surfaces", "surf_frame", "mu", "v_friction",
         # the corner contact option (contact.corner_contact.enabled) and the concave corners between
-        # surfaces (surface_corners): rows [a, b], a's end is b's start; none while it is off
+        # surfaces (surface_corners): rows [a, b], a's end is b's start; None while the option is
+        # off (a type, not an empty table: numba then compiles the paper's model without the
+        # corner code, numerics/contact_loads.py corner_loads_if_any)
         "corner_contact", "corners",
         # belts (0 lap, 1 shoulder)
         "belt_anchor", "belt_attach", "belt_strain_at_ref", "belt_ref_force",
@@ -236,9 +238,10 @@ def surface_corners(surfaces: np.ndarray) -> np.ndarray:
     return np.array(rows, dtype=np.int64).reshape(-1, 2)
 
 
-def corners_of(surfaces: np.ndarray, enabled: bool) -> np.ndarray:
-    """The corners that load points: :func:`surface_corners` with the option on, none (0, 2) off."""
-    return surface_corners(surfaces) if enabled else np.zeros((0, 2), dtype=np.int64)
+def corners_of(surfaces: np.ndarray, enabled: bool) -> np.ndarray | None:
+    """The corners that load points: :func:`surface_corners` with the option on (possibly none,
+    (0, 2)), None with it off."""
+    return surface_corners(surfaces) if enabled else None
 
 
 def with_derived_contacts(A: ModelArrays, **changes) -> ModelArrays:

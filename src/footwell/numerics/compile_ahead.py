@@ -11,8 +11,8 @@ compiled side by side:
 
 * :func:`compile_in_two_processes` starts a second Python process (``python -m
   footwell.numerics.compile_ahead --into DIR``) that compiles the Jacobian and the integrator
-  into a private cache folder DIR, while this process compiles the state derivative, the
-  output pass and the integrator state's constructor (the two shares take about as long);
+  into a private cache folder DIR, while this process compiles the state derivative and the
+  output pass (the two shares take about as long);
 * when the second process is done, its cache files for those kernels are copied into this
   process's numba cache (only where this process has none for them), and their first calls
   load them from there as from any warm cache.
@@ -67,9 +67,7 @@ def _bdf_signature(model, sc, x0, inp):
     t_out = np.zeros(2)
     args = integrator_arguments(model.arrays, inp, opts, opts.atol_vector(), x0, 0.0, 0.1, t_out, np.zeros((2, x0.size)))
     mt, it = types_of(model.arrays, inp)
-    # the state as new_bdf_state makes it, built by its Python original (compiling it is this
-    # process's share, not the second's)
-    state = integ.new_bdf_state.py_func(x0.size)
+    state = integ.new_bdf_state(x0.size)
     tail = (np.zeros(4), np.zeros((0, 3)), state, 2, evaluate_pointer(mt, it), jacobian_pointer(mt, it))
     return tuple(numba.typeof(a) for a in args + tail)
 
@@ -104,16 +102,13 @@ def compile_second_half(problem=None) -> tuple:
 
 
 def compile_first_half(problem=None) -> None:
-    """Compile the state derivative, the output pass and the BDF state's constructor (this
-    process's share)."""
-    from footwell.numerics import integrators as integ
+    """Compile the state derivative and the output pass (this process's share)."""
     from footwell.numerics.kernel_pointers import evaluate_pointer, types_of
     from footwell.numerics.rhs import outputs_into_kernel
 
     model, sc, x0, inp = problem or _default_problem()
     evaluate_pointer(*types_of(model.arrays, inp)).__wrapper_address__()  # compiles it
     outputs_into_kernel.compile(_outputs_signature(model, inp, x0))
-    integ.new_bdf_state(x0.size)
 
 
 def _cache_files(dispatcher) -> tuple[Path, list[Path]]:

@@ -39,9 +39,10 @@ Two versions compute the same sums:
   surface's constants taken out of the inner loop, and evaluates the linear law's groups
   without early exits (``linear_spring_damper`` and ``smooth_coulomb_friction`` written out,
   unloaded points giving zero). Two passes: :func:`segment_loads_grouped` (the segments) and,
-  only when there are corners, :func:`corner_loads_grouped`; the state derivative calls the two
-  itself (numerics/rhs.py), so that with the corner contact off it runs exactly what it ran
-  before the corners existed. About twice as fast as the reference (docs/performance.md).
+  only when there are corners, :func:`corner_loads_grouped` (through
+  :func:`corner_loads_if_any`, which numba compiles to nothing for a model without them); the
+  state derivative calls the two itself (numerics/rhs.py), so that with the corner contact off
+  it runs and compiles exactly what it did before the corners existed. About twice as fast as the reference (docs/performance.md).
   tests/unit/test_contact_loads.py checks that both give the same loads.
 """
 
@@ -152,9 +153,20 @@ def point_load(m, i, px, py, vx, vy, pose):
         fx_sum += fn * nx + ft * ux
         fy_sum += fn * ny + ft * uy
         fn_sum += fn
-    for k in range(m.corners.shape[0]):
-        a = m.corners[k, 0]
-        b = m.corners[k, 1]
+    return point_corner_loads(m.corners, m, i, px, py, vx, vy, pose, fx_sum, fy_sum, fn_sum, deepest)
+
+
+@njit_noalloc
+def point_corner_loads(corners, m, i, px, py, vx, vy, pose, fx_sum, fy_sum, fn_sum, deepest):
+    """:func:`point_load`'s sums with point i's corner loads added: ``corners`` is ``m.corners``,
+    None with the corner contact off. A call of its own, so that numba prunes the corner code on
+    the argument's type (``is None`` of an argument is decided before typing) and a model
+    without corners compiles without it."""
+    if corners is None:
+        return fx_sum, fy_sum, fn_sum, deepest
+    for k in range(corners.shape[0]):
+        a = corners[k, 0]
+        b = corners[k, 1]
         if a < m.cp_surf_lo[i] or a >= m.cp_surf_hi[i] or b < m.cp_surf_lo[i] or b >= m.cp_surf_hi[i]:
             continue
         fx, fy, fn, pen = corner_load(m, i, k, px, py, vx, vy, pose)
@@ -207,11 +219,18 @@ def contact_loads_grouped(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, o
     (another order of the same sums): :func:`segment_loads_grouped`, then, only when there are
     corners (contact.corner_contact on), :func:`corner_loads_grouped` in a pass of its own."""
     max_pen_foot, max_pen_seat = segment_loads_grouped(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, out, want_out, o_reg)
-    if m.corners.shape[0] > 0:
-        pf, ps = corner_loads_grouped(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, out, want_out, o_reg)
-        max_pen_foot = max(max_pen_foot, pf)
-        max_pen_seat = max(max_pen_seat, ps)
-    return max_pen_foot, max_pen_seat
+    pf, ps = corner_loads_if_any(m.corners, m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, out, want_out, o_reg)
+    return max(max_pen_foot, pf), max(max_pen_seat, ps)
+
+
+@njit_noalloc
+def corner_loads_if_any(corners, m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, out, want_out, o_reg):
+    """:func:`corner_loads_grouped` when there are corners (``corners`` is ``m.corners``), else
+    nothing and (0, 0). With the corner contact off ``corners`` is None, and numba prunes the call
+    on that type: the paper's model compiles without the corner pass."""
+    if corners is None or corners.shape[0] == 0:
+        return 0.0, 0.0
+    return corner_loads_grouped(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, out, want_out, o_reg)
 
 
 @njit_noalloc

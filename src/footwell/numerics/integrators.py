@@ -822,12 +822,13 @@ BDFState = namedtuple("BDFState", ["scal", "D", "J", "W", "piv", "y", "ws", "jws
 (_BV_F, _BV_YPRED, _BV_YNEW, _BV_PSI, _BV_DCOR, _BV_DY, _BV_SCALE, _BV_YTMP, _BV_FTMP) = range(9)
 
 
-@njit
 def new_bdf_state(n):
-    """A fresh :data:`BDFState` for a state of size n (not started)."""
+    """A fresh :data:`BDFState` for a state of size n (not started). Made in Python, once per
+    integration: compiling it cost a cold start about 1 s (benchmarks/compile_profile.py), and
+    its arrays have the very types the compiled constructors give them."""
     k = BDF_MAX_ORDER + 1
     return BDFState(np.zeros(16), np.zeros((BDF_MAX_ORDER + 3, n)), np.empty((n, n)), np.empty((n - NQ, n - NQ)),
-                    np.zeros(n - NQ, dtype=np.int64), np.empty(n), new_workspace(), new_jacobian_workspace(),
+                    np.zeros(n - NQ, dtype=np.int64), np.empty(n), new_workspace.py_func(), new_jacobian_workspace.py_func(),
                     np.empty((k, k)), np.empty((k, k)), np.empty((k, k)), np.empty(k), np.empty((9, n)), np.empty(n - NQ),
                     np.empty(1))
 

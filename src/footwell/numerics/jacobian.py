@@ -229,6 +229,17 @@ def add_point_load(a, lx, ly, fx, fy, k00, k01, k10, k11, d00, d01, d10, d11, om
     a[_BM] += lx * cby - ly * cbx
 
 
+@njit_noalloc
+def belt_options_loads_if_any(options, t, b, lx, ly, bx, by, blen, kb, rest, om, ovel, vv, inp, a):
+    """:func:`belt_options_loads` when a restraint option is on (then True), else nothing (False:
+    the caller adds the paper's belt). ``options`` is ``inp.belt_force_limit``, None when no
+    option is on: numba then prunes the options' code on the argument's type."""
+    if options is None or not (inp.belt_damping_on or inp.pretension_on or inp.limiter_on):
+        return False
+    belt_options_loads(t, b, lx, ly, bx, by, blen, kb, rest, om, ovel, vv, inp, a)
+    return True
+
+
 @njit_noalloc  # a call of its own: only the restraint options use it, and inlining it cost compile time
 def belt_options_loads(t, b, lx, ly, bx, by, blen, kb, rest, om, ovel, vv, inp, a):
     """Add belt b's force with the restraint options and its K, D to the HAT's accumulators ``a``.
@@ -280,6 +291,16 @@ def belt_options_loads(t, b, lx, ly, bx, by, blen, kb, rest, om, ovel, vv, inp, 
     d11 = -f_r * ey * ey
     # D is symmetric here; the belt's anchor moves with the car without turning (W = 0)
     add_point_load(a, lx, ly, f * ex, f * ey, k00, k01, k10, k11, d00, d01, d01, d11, om, 0.0)
+
+
+@njit_noalloc
+def corner_jacobian_loads_if_any(corners, m, cs, sn, origin, omega, ovel, pose, acc):
+    """:func:`corner_jacobian_loads` when there are corners (``corners`` is ``m.corners``). With the
+    corner contact off ``corners`` is None, and numba prunes the call on that type (as
+    contact_loads.corner_loads_if_any): the paper's model compiles without it."""
+    if corners is None or corners.shape[0] == 0:
+        return
+    corner_jacobian_loads(m, cs, sn, origin, omega, ovel, pose, acc)
 
 
 @njit_noalloc
@@ -619,13 +640,11 @@ def jacobian_of_evaluated(t, x, m, inp, ws, jws, dx, J):
                 ld1 = s_lu * uy - s_ld * ny
                 a[_LK] -= wsurf * ld1
                 a[_LK + 1] += wsurf * ld0
-    if m.corners.shape[0] > 0:
-        corner_jacobian_loads(m, cs, sn, origin, omega, ovel, pose, acc)
+    corner_jacobian_loads_if_any(m.corners, m, cs, sn, origin, omega, ovel, pose, acc)
 
     # ---- belts (on the HAT): K = -k (I - (L0/L)(I - a^ a^^T)), D = 0 ----
     if inp.belts_on:
         a = acc[0]
-        options = inp.belt_damping_on or inp.pretension_on or inp.limiter_on
         for b in range(2):
             rest = inp.belt_rest[b]
             if rest <= 0.0:
@@ -636,8 +655,7 @@ def jacobian_of_evaluated(t, x, m, inp, ws, jws, dx, J):
             by = m.belt_anchor[b, 1] - (origin[0, 1] + ly)
             blen = math.sqrt(bx * bx + by * by)
             kb = m.belt_ref_force[b] / (m.belt_strain_at_ref[b] * rest)
-            if options:
-                belt_options_loads(t, b, lx, ly, bx, by, blen, kb, rest, omega[0], ovel, vv, inp, a)
+            if belt_options_loads_if_any(inp.belt_force_limit, t, b, lx, ly, bx, by, blen, kb, rest, omega[0], ovel, vv, inp, a):
                 continue
             if blen - rest <= 0.0:
                 continue

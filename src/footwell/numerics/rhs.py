@@ -25,7 +25,7 @@ from footwell.model.schema import MUSCLE_NAMES
 from footwell.numerics.compile import njit, njit_inline, njit_noalloc, njit_pointer_target
 from footwell.numerics.kernel_pointers import pointers_for
 from footwell.numerics.linalg import cholesky_solve_inplace
-from footwell.numerics.contact_loads import contact_force_distal_of, corner_loads_grouped, segment_loads_grouped
+from footwell.numerics.contact_loads import contact_force_distal_of, corner_loads_if_any, segment_loads_grouped
 from footwell.physics.activation_dynamics import activation_interval, activation_now
 from footwell.physics.contact_laws import belt_force, belt_tension, pretensioner_pull_in
 from footwell.physics.intrusion import NPOSE, intrusion_now, surface_poses
@@ -53,9 +53,11 @@ Inputs = namedtuple(
      # activation table (physics/activation_dynamics.py); empty (0 rows): the constant ``act``
      "act_t", "act_a", "act_da", "act_a_before", "act_da_before",
      # toepan and floorpan intrusion table (physics/intrusion.py): knot times (n,), values and
-     # rates (n, 6) of (d_x, d_y, theta) of the toepan and of the floorpan; empty (0 rows): off
+     # rates (n, 6) of (d_x, d_y, theta) of the toepan and of the floorpan; all three None: off
+     # (a type, so that numba compiles the model without intrusion's code; 0 rows: off as well)
      "intr_t", "intr_p", "intr_v",
-     # restraint options (physics/contact_laws.py belt_force, pretensioner_pull_in)
+     # restraint options (physics/contact_laws.py belt_force, pretensioner_pull_in); the three
+     # tables None while no option is on (a type: the paper's belts compile without their code)
      "belt_damping_on", "belt_damping", "pretension_on", "pretension_pull_in", "pretension_t_fire", "pretension_duration",
      "limiter_on", "belt_force_limit"],
 )
@@ -179,16 +181,14 @@ def evaluate(t, x, m, inp, ws, dx, out):
     surface_poses(t, m, inp, vd, vv, pose)
 
     # ---- contact points ----
-    # (contact_loads_grouped's two passes, called here so that without corners nothing is added)
+    # (contact_loads_grouped's two passes; without corners the second compiles to nothing)
     max_pen_foot, max_pen_seat = segment_loads_grouped(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, out, want_out, _O_REG)
-    if m.corners.shape[0] > 0:
-        pen_f, pen_s = corner_loads_grouped(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, out, want_out, _O_REG)
-        max_pen_foot = max(max_pen_foot, pen_f)
-        max_pen_seat = max(max_pen_seat, pen_s)
+    pen_f, pen_s = corner_loads_if_any(m.corners, m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, out, want_out, _O_REG)
+    max_pen_foot = max(max_pen_foot, pen_f)
+    max_pen_seat = max(max_pen_seat, pen_s)
 
     # ---- belts (on the HAT) ----
     if inp.belts_on:
-        options = inp.belt_damping_on or inp.pretension_on or inp.limiter_on
         for b in range(2):
             rest = inp.belt_rest[b]
             if rest <= 0.0:
@@ -198,11 +198,7 @@ def evaluate(t, x, m, inp, ws, dx, out):
             ay = m.belt_anchor[b, 1] - py
             length = math.sqrt(ax * ax + ay * ay)
             k = m.belt_ref_force[b] / (m.belt_strain_at_ref[b] * rest)
-            if options:
-                tension, rest_now = belt_with_options(t, b, px, py, ax, ay, length, k, rest, origin, omega, ovel, vv, inp)
-            else:
-                tension = belt_tension(length, rest, k)
-                rest_now = rest
+            tension, rest_now = belt_tension_now(inp.belt_force_limit, t, b, px, py, ax, ay, length, k, rest, origin, omega, ovel, vv, inp)
             if want_out:
                 out[_O_BREST + b] = rest_now
             if tension > 0.0:
@@ -363,22 +359,32 @@ def evaluate(t, x, m, inp, ws, dx, out):
         for leg in range(2):
             s = 2 + 3 * leg
             out[_O_KGAP + leg] = (origin[s, 0] - pose[_S_KNEE, 0]) * kx + (origin[s, 1] - pose[_S_KNEE, 1]) * ky
-        # intrusion: the table's coordinates (d_x = -rearward, d_y, theta) of toepan and floorpan
-        n_in = inp.intr_t.shape[0]
-        if n_in > 0:
-            i_in = activation_interval(t, inp.intr_t) if n_in > 1 else 0
-            for k in range(2):
-                dxk, _ = intrusion_now(t, 3 * k, i_in, inp.intr_t, inp.intr_p, inp.intr_v)
-                dyk, _ = intrusion_now(t, 3 * k + 1, i_in, inp.intr_t, inp.intr_p, inp.intr_v)
-                thk, _ = intrusion_now(t, 3 * k + 2, i_in, inp.intr_t, inp.intr_p, inp.intr_v)
-                out[_O_INTR + 3 * k] = -dxk
-                out[_O_INTR + 3 * k + 1] = dyk
-                out[_O_INTR + 3 * k + 2] = math.degrees(thk)
+        intrusion_outputs(inp.intr_t, t, inp, out)
         # pelvis point's clearance from the seat back (surface 3, where it is now), positive in the cabin
         j = 3
         pxw, pyw = point_world_cs(0, m.pelvis_xy[0], m.pelvis_xy[1], cs, sn, origin)
         out[_O_PELVIS] = (pxw - pose[j, 0]) * (-pose[j, 3]) + (pyw - pose[j, 1]) * pose[j, 2]
     return STATUS_OK
+
+
+@njit_noalloc
+def intrusion_outputs(intr_t, t, inp, out):
+    """The intrusion table's coordinates at t (d_x = -rearward, d_y, theta) of the toepan and the
+    floorpan, into ``out``. ``intr_t`` is ``inp.intr_t``: None without intrusion, when numba
+    prunes this function's body on the argument's type (the outputs stay 0)."""
+    if intr_t is None:
+        return
+    n_in = intr_t.shape[0]
+    if n_in == 0:
+        return
+    i_in = activation_interval(t, inp.intr_t) if n_in > 1 else 0
+    for k in range(2):
+        dxk, _ = intrusion_now(t, 3 * k, i_in, inp.intr_t, inp.intr_p, inp.intr_v)
+        dyk, _ = intrusion_now(t, 3 * k + 1, i_in, inp.intr_t, inp.intr_p, inp.intr_v)
+        thk, _ = intrusion_now(t, 3 * k + 2, i_in, inp.intr_t, inp.intr_p, inp.intr_v)
+        out[_O_INTR + 3 * k] = -dxk
+        out[_O_INTR + 3 * k + 1] = dyk
+        out[_O_INTR + 3 * k + 2] = math.degrees(thk)
 
 
 @njit_noalloc
@@ -455,6 +461,17 @@ def belt_rest_length_now(t, b, rest, inp):
         return rest, 0.0
     pull, pull_rate = pretensioner_pull_in(t, inp.pretension_t_fire, inp.pretension_duration, inp.pretension_pull_in[b])
     return rest - pull, -pull_rate
+
+
+@njit_noalloc
+def belt_tension_now(options, t, b, px, py, ax, ay, length, k, rest, origin, omega, ovel, vv, inp):
+    """Belt b's tension (N) and current rest length (m): the paper's belt
+    (contact_laws.belt_tension), or :func:`belt_with_options` when a restraint option is on.
+    ``options`` is ``inp.belt_force_limit``: None when no option is on, and then numba prunes
+    the options' code on the argument's type (the paper's model compiles without it)."""
+    if options is None or not (inp.belt_damping_on or inp.pretension_on or inp.limiter_on):
+        return belt_tension(length, rest, k), rest
+    return belt_with_options(t, b, px, py, ax, ay, length, k, rest, origin, omega, ovel, vv, inp)
 
 
 @njit_noalloc  # a call of its own: only the restraint options use it, and inlining it cost compile time

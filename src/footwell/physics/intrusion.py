@@ -280,9 +280,22 @@ def surface_poses(t, m, inp, vd, vv, pose):
         pose[j, 6] = vv
         pose[j, 7] = 0.0
         pose[j, 8] = 0.0
-    n = inp.intr_t.shape[0]
+    intruded_poses(inp.intr_t, t, m, inp, vd, vv, pose)
+
+
+@njit_noalloc
+def intruded_poses(intr_t, t, m, inp, vd, vv, pose):
+    """Overwrite the toepan's and floorpan's poses in ``pose`` with those of the intrusion table
+    (``intr_t`` is ``inp.intr_t``: None without intrusion, when numba prunes this function's body
+    on the argument's type, so the paper's model compiles without it; an empty table also
+    leaves the resting poses)."""
+    if intr_t is None:
+        return
+    n = intr_t.shape[0]
     if n == 0:
         return
+    surf = m.surfaces
+    frame = m.surf_frame
     i = activation_interval(t, inp.intr_t) if n > 1 else 0
     for k in range(2):
         dx, vx = intrusion_now(t, 3 * k, i, inp.intr_t, inp.intr_p, inp.intr_v)
