@@ -196,7 +196,10 @@ def make_inputs(model, scenario: Scenario, x0: np.ndarray):
     tab = tuple(np.ascontiguousarray(v, float) for v in scenario.activation_table())
     intr = tuple(np.ascontiguousarray(v, float) for v in scenario.intrusion_table(model.params))
     if intr[0].size == 0:
-        intr = (None, None, None)  # off: a type of its own, compiled without intrusion's code
+        # off: the knot times None, a type of their own, compiled without intrusion's code (the
+        # empty values and rates stay arrays: with every off option's table None, numba's code
+        # for the BDF integrator's calls came out 45 % slower, docs/performance.md fifth round)
+        intr = (None,) + intr[1:]
     rest = belt_rest_lengths(model, x0)
     return Inputs(
         scenario.activation_vector(),
@@ -223,8 +226,8 @@ def belt_stiffness(model, rest: np.ndarray) -> np.ndarray:
 def restraint_inputs(model, rest: np.ndarray, t_impact: float) -> tuple:
     """The restraint options' fields of :data:`~footwell.numerics.rhs.Inputs` (issue 13), from the
     restraints parameter file: (belt_damping_on, belt_damping, pretension_on, pretension_pull_in,
-    pretension_t_fire, pretension_duration, limiter_on, belt_force_limit); the three tables
-    (belt_damping, pretension_pull_in, belt_force_limit) are None when no option is on.
+    pretension_t_fire, pretension_duration, limiter_on, belt_force_limit); belt_force_limit is
+    None when no option is on.
 
     Belt damping c = 2 zeta sqrt(k m_HAT) per belt (N s/m), k the paper's stiffness at the rest
     length ``rest`` and m_HAT the HAT segment's mass; the pretensioner fires at ``t_impact`` plus
@@ -249,12 +252,10 @@ def restraint_inputs(model, rest: np.ndarray, t_impact: float) -> tuple:
                                                   f"allowed: a pull-in below {rest[b]:.4f} m", key=f"restraints.pretensioner.{name}_pull_in_m")])
     limit = np.array([ll["lap_force_N"] if ll["lap_limited"] else math.inf, ll["shoulder_force_N"]], dtype=np.float64)
     if not (bd["enabled"] or pt["enabled"] or ll["enabled"]):
-        # none on: the three tables None, a type of their own, so that numba compiles the
-        # paper's belts without the options' code (numerics/rhs.py belt_tension_now)
-        damping = pull = limit = None
-    else:
-        damping = np.ascontiguousarray(damping, float)
-    return (bool(bd["enabled"]), damping, bool(pt["enabled"]), pull,
+        # none on: the plateaus None, a type of their own, so that numba compiles the paper's
+        # belts without the options' code (numerics/rhs.py belt_tension_now)
+        limit = None
+    return (bool(bd["enabled"]), np.ascontiguousarray(damping, float), bool(pt["enabled"]), pull,
             float(t_impact + pt["fire_after_impact_s"]), float(pt["duration_s"]), bool(ll["enabled"]), limit)
 
 

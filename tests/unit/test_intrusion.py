@@ -92,7 +92,7 @@ def test_table_interpolation_reproduces_the_ramp_and_its_velocity(model):
 
 def test_no_table_without_the_option_or_without_a_crash(model):
     inp = make_inputs(model, Scenario(activations=None, pulse=PULSE), design_state(model))
-    assert inp.intr_t is None and inp.intr_p is None and inp.intr_v is None  # off: a type, compiled without its code
+    assert inp.intr_t is None and inp.intr_p.shape == (0, 6) and inp.intr_v.shape == (0, 6)  # off: a type, compiled without its code
     mi = model.with_overrides({"intrusion.toepan.enabled": True})
     assert make_inputs(mi, Scenario(activations=None, pulse=None), design_state(mi)).intr_t is None  # no impact, no intrusion
     assert make_inputs(mi, Scenario(activations=None, pulse=PULSE), design_state(mi)).intr_t.size > 100

@@ -82,6 +82,7 @@ def test_shipped_restraints_file_is_all_off_and_cited(model):
     assert R["load_limiter"]["shoulder_force_N"] == 4000.0  # Foret-Bruno et al. 2001
     inp = make_inputs(model, Scenario(pulse=default_pulse(model)), design_state(model))
     assert not (inp.belt_damping_on or inp.pretension_on or inp.limiter_on)
+    assert inp.belt_force_limit is None  # all off: a type, compiled without the options' code
     assert not np.any(model.arrays.cp_region == REGIONS.index("seat_back_pelvis"))
 
 

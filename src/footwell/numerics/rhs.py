@@ -53,11 +53,11 @@ Inputs = namedtuple(
      # activation table (physics/activation_dynamics.py); empty (0 rows): the constant ``act``
      "act_t", "act_a", "act_da", "act_a_before", "act_da_before",
      # toepan and floorpan intrusion table (physics/intrusion.py): knot times (n,), values and
-     # rates (n, 6) of (d_x, d_y, theta) of the toepan and of the floorpan; all three None: off
-     # (a type, so that numba compiles the model without intrusion's code; 0 rows: off as well)
+     # rates (n, 6) of (d_x, d_y, theta) of the toepan and of the floorpan; times None (and the
+     # others 0 rows): off (a type, so that numba compiles the model without intrusion's code)
      "intr_t", "intr_p", "intr_v",
-     # restraint options (physics/contact_laws.py belt_force, pretensioner_pull_in); the three
-     # tables None while no option is on (a type: the paper's belts compile without their code)
+     # restraint options (physics/contact_laws.py belt_force, pretensioner_pull_in); the
+     # plateaus None while no option is on (a type: the paper's belts compile without their code)
      "belt_damping_on", "belt_damping", "pretension_on", "pretension_pull_in", "pretension_t_fire", "pretension_duration",
      "limiter_on", "belt_force_limit"],
 )
