@@ -89,6 +89,25 @@ def test_a_failed_second_process_leaves_this_one_to_compile_alone(monkeypatch):
     assert status.startswith("alone: the second process failed") and "no compiler here" in status
 
 
+def test_the_waiting_work_runs_after_this_share_and_before_the_wait(monkeypatch):
+    monkeypatch.setenv(ca.ENV_SWITCH, "1")
+    monkeypatch.setattr(ca, "_second_half_cached", lambda: False)
+    done = []
+    monkeypatch.setattr(ca, "compile_first_half", lambda problem=None: done.append("this share"))
+    real = ca.subprocess.Popen
+
+    def child(cmd, **k):
+        done.append("started")
+        p = real([sys.executable, "-c", "import sys; sys.exit('stop')"], **k)
+        wait = p.communicate
+        p.communicate = lambda **kw: (done.append("waited"), wait(**kw))[1]
+        return p
+
+    monkeypatch.setattr(ca.subprocess, "Popen", child)
+    ca.compile_in_two_processes(while_waiting=lambda: done.append("imports"))
+    assert done == ["started", "this share", "imports", "waited"]
+
+
 def test_the_second_process_refuses_a_shared_cache(tmp_path, monkeypatch, capsys):
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "elsewhere"))
     assert ca.main(["--into", str(tmp_path / "private")]) == 2

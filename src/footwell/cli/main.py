@@ -82,11 +82,17 @@ def cmd_model(args) -> int:
     return 0
 
 
+def _import_figures() -> None:
+    """Import the figure module (matplotlib: about 0.4 s) ahead of its first use."""
+    import footwell.io.figures  # noqa: F401
+
+
 def _compile_ahead() -> None:
-    """A cold start's kernels compiled in two processes at once (numerics/compile_ahead.py)."""
+    """A cold start's kernels compiled in two processes at once (numerics/compile_ahead.py); the
+    figures' imports are done while this process waits for the second one."""
     from footwell.numerics.compile_ahead import compile_in_two_processes
 
-    status = compile_in_two_processes(log=lambda m: print(m, file=sys.stderr))
+    status = compile_in_two_processes(log=lambda m: print(m, file=sys.stderr), while_waiting=_import_figures)
     if status.startswith("alone"):
         print(f"note: kernels compiled in one process ({status[7:]})", file=sys.stderr)
 

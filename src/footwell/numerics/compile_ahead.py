@@ -124,10 +124,13 @@ def _second_half_cached() -> bool:
     return all(_cache_files(d)[0].exists() for d in _second_kernels())
 
 
-def compile_in_two_processes(log=None) -> str:
+def compile_in_two_processes(log=None, while_waiting=None) -> str:
     """Compile a cold start's kernels in this process and a second one at once (see the module's
-    docstring). Returns what was done: "cached" (nothing to do), "off", "two processes", or
-    "alone: <reason>" (the second process failed; this one compiled its own share only)."""
+    docstring). ``while_waiting`` (no arguments), if given, runs once this process's share is
+    compiled and before it waits for the second: work the caller needs later anyway (such as
+    imports), done while this process would otherwise sit idle. Returns what was done: "cached"
+    (nothing to do), "off", "two processes", or "alone: <reason>" (the second process failed;
+    this one compiled its own share only)."""
     if os.environ.get(ENV_SWITCH, "1") == "0":
         return "off"
     if _second_half_cached():
@@ -143,6 +146,8 @@ def compile_in_two_processes(log=None) -> str:
         problem = _default_problem()
         compile_first_half(problem)
         t_here = time.perf_counter() - t0
+        if while_waiting is not None:
+            while_waiting()
         try:
             out, err = child.communicate(timeout=WAIT_S)
         except subprocess.TimeoutExpired:
