@@ -25,7 +25,7 @@ from footwell.model.assembly import design_posture_q
 from footwell.model.layout import COORDINATE_NAMES, NMUS, NQ, NX, STATE_NAMES
 from footwell.model.schema import MUSCLE_NAMES
 from footwell.physics.activation_dynamics import ACTIVATION_GRID_S, ActivationDynamics, ExcitationHistory, activation_table
-from footwell.physics.skeleton_gait2d import frames, point_world
+from footwell.physics.skeleton_gait2d import frames_python as frames, point_world_python as point_world
 from footwell.physics.vehicle_pulse import Pulse
 
 METHODS = ("bdf", "auto", "bs32", "dopri5", "ros34pw2")

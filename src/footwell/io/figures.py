@@ -16,7 +16,7 @@ from matplotlib.patches import Circle  # noqa: E402
 
 from footwell.model.assembly import SURFACES  # noqa: E402
 from footwell.io.output import save_figure  # noqa: E402
-from footwell.physics.skeleton_gait2d import frames, point_world  # noqa: E402
+from footwell.physics.skeleton_gait2d import frames_python as frames, point_world_python as point_world  # noqa: E402
 
 SURFACE_COLOR = "0.45"
 BODY_COLOR = "0.25"

@@ -140,7 +140,7 @@ def knee_bolster_surface(vehicle: dict, knee: dict, joint_offset: np.ndarray) ->
     bolster is ``gap_m`` from the face (its surface, along n): the line passes through
     C - gap n and runs from ``extent_below_m`` below to ``extent_above_m`` above that point.
     """
-    from footwell.physics.skeleton_gait2d import frames
+    from footwell.physics.skeleton_gait2d import frames_python as frames
 
     b = knee["bolster"]
     d = math.radians(b["angle_from_vertical_deg"])

@@ -185,7 +185,7 @@ def forefoot_clearance(model, q=None) -> float:
     generalised coordinates (default: the design posture). The same quantity as the output
     ``forefoot_gap_r_m`` with the car at rest."""
     from footwell.model.assembly import design_posture_q
-    from footwell.physics.skeleton_gait2d import frames, point_world
+    from footwell.physics.skeleton_gait2d import frames_python as frames, point_world_python as point_world
 
     A = model.arrays
     q = design_posture_q(model.params["vehicle"]) if q is None else np.asarray(q, float)

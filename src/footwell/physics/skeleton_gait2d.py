@@ -101,6 +101,22 @@ def frames_cs_into(q, qd, joint_offset, theta, omega, origin, vel, c, sn):
         sn[s] = math.sin(theta[s])
 
 
+def frames_python(q, qd, joint_offset):
+    """:func:`frames` run by the Python interpreter (the same loop, :func:`frames_cs_into`, not
+    compiled), for the few calls outside the kernels (model assembly, the belts' rest lengths,
+    the figures): so that a cold start compiles neither it nor :func:`frames_cs` (about 0.5 s
+    in each of its two processes, benchmarks/compile_profile.py)."""
+    theta, omega, c, sn = np.empty(NSEG), np.empty(NSEG), np.empty(NSEG), np.empty(NSEG)
+    origin, vel = np.empty((NSEG, 2)), np.empty((NSEG, 2))
+    frames_cs_into.py_func(np.asarray(q, float), np.asarray(qd, float), joint_offset, theta, omega, origin, vel, c, sn)
+    return theta, omega, origin, vel
+
+
+def point_world_python(s, local_x, local_y, theta, origin):
+    """:func:`point_world` run by the Python interpreter (see :func:`frames_python`)."""
+    return point_world.py_func(s, local_x, local_y, theta, origin)
+
+
 @njit
 def point_world(s, local_x, local_y, theta, origin):
     """World position of a point with local coordinates (local_x, local_y) on segment s."""
