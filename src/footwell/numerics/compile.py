@@ -6,7 +6,9 @@ package (or in NUMBA_CACHE_DIR), so a command-line call does not compile again.
 
 from __future__ import annotations
 
+import functools
 import hashlib
+import inspect
 from pathlib import Path
 
 import numba
@@ -69,3 +71,33 @@ njit_noalloc = numba.njit(cache=True, nogil=True, fastmath=False, error_model="n
 #: integrators call as first-class functions (numerics/kernel_pointers.py; numba asks for the
 #: wrapper's address even where it calls the native function).
 njit_pointer_target = numba.njit(cache=True, nogil=True, fastmath=False, error_model="numpy", _nrt=False)
+
+
+def pruned_when_none(absent):
+    """Decorator for a helper whose first argument is an option's switch, None while the option
+    is off: numba compiles a call of it, inlined into the caller, as the decorated function when
+    that argument is not None and as ``absent`` (same parameters) when it is. So the paper's
+    model is compiled without the option's code, and without a function of its own for the
+    helper (each such function, with the model's tuple among its arguments, cost 0.1-0.45 s of a
+    cold start to compile however little it did; docs/performance.md, fifth round).
+
+    Made with numba's ``overload(..., inline="always")``: the typing function and a Python
+    stand-in (for calls from Python) are written with the decorated function's own parameter
+    names, which numba requires of an overload's implementations.
+    """
+    from numba.core import types
+    from numba.extending import overload
+
+    def decorate(present):
+        params = list(inspect.signature(present).parameters)
+        if list(inspect.signature(absent).parameters) != params:
+            raise TypeError(f"{absent.__name__} must take the parameters of {present.__name__}: {params}")
+        args = ", ".join(params)
+        scope = {"absent": absent, "present": present, "types": types}
+        exec(f"def helper({args}):\n    return (absent if {params[0]} is None else present)({args})\n"
+             f"def typer({args}):\n    return absent if isinstance({params[0]}, types.NoneType) else present\n", scope)
+        helper = functools.update_wrapper(scope["helper"], present)
+        overload(helper, inline="always")(scope["typer"])
+        return helper
+
+    return decorate

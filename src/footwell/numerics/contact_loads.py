@@ -51,7 +51,7 @@ from __future__ import annotations
 import math
 
 from footwell.model.assembly import CORNER_TOL_M, LAW_FOOT, LAW_KNEE
-from footwell.numerics.compile import njit_inline, njit_noalloc
+from footwell.numerics.compile import njit_inline, njit_noalloc, pruned_when_none
 from footwell.physics.contact_laws import foot_contact_wright1998, knee_bolster_hunt_crossley, linear_spring_damper, smooth_coulomb_friction
 
 
@@ -156,14 +156,15 @@ def point_load(m, i, px, py, vx, vy, pose):
     return point_corner_loads(m.corners, m, i, px, py, vx, vy, pose, fx_sum, fy_sum, fn_sum, deepest)
 
 
-@njit_noalloc
+def _no_point_corner_loads(corners, m, i, px, py, vx, vy, pose, fx_sum, fy_sum, fn_sum, deepest):
+    return fx_sum, fy_sum, fn_sum, deepest
+
+
+@pruned_when_none(_no_point_corner_loads)
 def point_corner_loads(corners, m, i, px, py, vx, vy, pose, fx_sum, fy_sum, fn_sum, deepest):
     """:func:`point_load`'s sums with point i's corner loads added: ``corners`` is ``m.corners``,
-    None with the corner contact off. A call of its own, so that numba prunes the corner code on
-    the argument's type (``is None`` of an argument is decided before typing) and a model
-    without corners compiles without it."""
-    if corners is None:
-        return fx_sum, fy_sum, fn_sum, deepest
+    None with the corner contact off, when numba compiles the sums unchanged
+    (compile.pruned_when_none): a model without corners compiles without the corner code."""
     for k in range(corners.shape[0]):
         a = corners[k, 0]
         b = corners[k, 1]
@@ -223,12 +224,16 @@ def contact_loads_grouped(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, o
     return max(max_pen_foot, pf), max(max_pen_seat, ps)
 
 
-@njit_noalloc
+def _no_corner_loads(corners, m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, out, want_out, o_reg):
+    return 0.0, 0.0
+
+
+@pruned_when_none(_no_corner_loads)
 def corner_loads_if_any(corners, m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, out, want_out, o_reg):
     """:func:`corner_loads_grouped` when there are corners (``corners`` is ``m.corners``), else
-    nothing and (0, 0). With the corner contact off ``corners`` is None, and numba prunes the call
-    on that type: the paper's model compiles without the corner pass."""
-    if corners is None or corners.shape[0] == 0:
+    nothing and (0, 0). With the corner contact off ``corners`` is None, and numba compiles the
+    call as nothing (compile.pruned_when_none): the paper's model compiles without the corner pass."""
+    if corners.shape[0] == 0:
         return 0.0, 0.0
     return corner_loads_grouped(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, out, want_out, o_reg)
 

@@ -117,7 +117,7 @@ import numpy as np
 
 from footwell.model.assembly import LAW_FOOT, LAW_KNEE
 from footwell.model.layout import NMUS, NQ, NX
-from footwell.numerics.compile import njit, njit_inline, njit_noalloc, njit_pointer_target
+from footwell.numerics.compile import njit, njit_inline, njit_noalloc, njit_pointer_target, pruned_when_none
 from footwell.numerics.contact_loads import corner_point
 from footwell.numerics.rhs import STATUS_OK, belt_rest_length_now, evaluate
 from footwell.physics.activation_dynamics import activation_interval, activation_now
@@ -229,12 +229,16 @@ def add_point_load(a, lx, ly, fx, fy, k00, k01, k10, k11, d00, d01, d10, d11, om
     a[_BM] += lx * cby - ly * cbx
 
 
-@njit_noalloc
+def _no_belt_options_loads(options, t, b, lx, ly, bx, by, blen, kb, rest, om, ovel, vv, inp, a):
+    return False
+
+
+@pruned_when_none(_no_belt_options_loads)
 def belt_options_loads_if_any(options, t, b, lx, ly, bx, by, blen, kb, rest, om, ovel, vv, inp, a):
     """:func:`belt_options_loads` when a restraint option is on (then True), else nothing (False:
     the caller adds the paper's belt). ``options`` is ``inp.belt_force_limit``, None when no
-    option is on: numba then prunes the options' code on the argument's type."""
-    if options is None or not (inp.belt_damping_on or inp.pretension_on or inp.limiter_on):
+    option is on: numba then compiles the call as False (compile.pruned_when_none)."""
+    if not (inp.belt_damping_on or inp.pretension_on or inp.limiter_on):
         return False
     belt_options_loads(t, b, lx, ly, bx, by, blen, kb, rest, om, ovel, vv, inp, a)
     return True
@@ -293,12 +297,16 @@ def belt_options_loads(t, b, lx, ly, bx, by, blen, kb, rest, om, ovel, vv, inp, 
     add_point_load(a, lx, ly, f * ex, f * ey, k00, k01, k10, k11, d00, d01, d01, d11, om, 0.0)
 
 
-@njit_noalloc
+def _no_corner_jacobian_loads(corners, m, cs, sn, origin, omega, ovel, pose, acc):
+    return None
+
+
+@pruned_when_none(_no_corner_jacobian_loads)
 def corner_jacobian_loads_if_any(corners, m, cs, sn, origin, omega, ovel, pose, acc):
     """:func:`corner_jacobian_loads` when there are corners (``corners`` is ``m.corners``). With the
-    corner contact off ``corners`` is None, and numba prunes the call on that type (as
-    contact_loads.corner_loads_if_any): the paper's model compiles without it."""
-    if corners is None or corners.shape[0] == 0:
+    corner contact off ``corners`` is None, and numba compiles the call as nothing
+    (compile.pruned_when_none): the paper's model compiles without it."""
+    if corners.shape[0] == 0:
         return
     corner_jacobian_loads(m, cs, sn, origin, omega, ovel, pose, acc)
 

@@ -22,7 +22,7 @@ import numpy as np
 from footwell.model.assembly import REGIONS, SURFACES
 from footwell.model.layout import NMUS, NX, STATE_NAMES  # noqa: F401 (re-exported)
 from footwell.model.schema import MUSCLE_NAMES
-from footwell.numerics.compile import njit, njit_inline, njit_noalloc, njit_pointer_target
+from footwell.numerics.compile import njit, njit_inline, njit_noalloc, njit_pointer_target, pruned_when_none
 from footwell.numerics.kernel_pointers import pointers_for
 from footwell.numerics.linalg import cholesky_solve_inplace
 from footwell.numerics.contact_loads import contact_force_distal_of, corner_loads_if_any, segment_loads_grouped
@@ -367,13 +367,15 @@ def evaluate(t, x, m, inp, ws, dx, out):
     return STATUS_OK
 
 
-@njit_noalloc
+def _no_intrusion_outputs(intr_t, t, inp, out):
+    return None
+
+
+@pruned_when_none(_no_intrusion_outputs)
 def intrusion_outputs(intr_t, t, inp, out):
     """The intrusion table's coordinates at t (d_x = -rearward, d_y, theta) of the toepan and the
     floorpan, into ``out``. ``intr_t`` is ``inp.intr_t``: None without intrusion, when numba
-    prunes this function's body on the argument's type (the outputs stay 0)."""
-    if intr_t is None:
-        return
+    compiles the call as nothing (compile.pruned_when_none; the outputs stay 0)."""
     n_in = intr_t.shape[0]
     if n_in == 0:
         return
@@ -463,13 +465,17 @@ def belt_rest_length_now(t, b, rest, inp):
     return rest - pull, -pull_rate
 
 
-@njit_noalloc
+def _paper_belt_tension(options, t, b, px, py, ax, ay, length, k, rest, origin, omega, ovel, vv, inp):
+    return belt_tension(length, rest, k), rest
+
+
+@pruned_when_none(_paper_belt_tension)
 def belt_tension_now(options, t, b, px, py, ax, ay, length, k, rest, origin, omega, ovel, vv, inp):
     """Belt b's tension (N) and current rest length (m): the paper's belt
     (contact_laws.belt_tension), or :func:`belt_with_options` when a restraint option is on.
-    ``options`` is ``inp.belt_force_limit``: None when no option is on, and then numba prunes
-    the options' code on the argument's type (the paper's model compiles without it)."""
-    if options is None or not (inp.belt_damping_on or inp.pretension_on or inp.limiter_on):
+    ``options`` is ``inp.belt_force_limit``: None when no option is on, and then numba compiles
+    the call as the paper's belt alone (compile.pruned_when_none)."""
+    if not (inp.belt_damping_on or inp.pretension_on or inp.limiter_on):
         return belt_tension(length, rest, k), rest
     return belt_with_options(t, b, px, py, ax, ay, length, k, rest, origin, omega, ovel, vv, inp)
 

@@ -56,7 +56,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from footwell.numerics.compile import njit_noalloc
+from footwell.numerics.compile import njit_noalloc, pruned_when_none
 from footwell.physics.activation_dynamics import activation_interval
 
 from footwell.model.schema import INTRUSION_SHAPES as SHAPES  # noqa: E402 (the analytic ramp shapes)
@@ -283,14 +283,16 @@ def surface_poses(t, m, inp, vd, vv, pose):
     intruded_poses(inp.intr_t, t, m, inp, vd, vv, pose)
 
 
-@njit_noalloc
+def _no_intruded_poses(intr_t, t, m, inp, vd, vv, pose):
+    return None
+
+
+@pruned_when_none(_no_intruded_poses)
 def intruded_poses(intr_t, t, m, inp, vd, vv, pose):
     """Overwrite the toepan's and floorpan's poses in ``pose`` with those of the intrusion table
-    (``intr_t`` is ``inp.intr_t``: None without intrusion, when numba prunes this function's body
-    on the argument's type, so the paper's model compiles without it; an empty table also
-    leaves the resting poses)."""
-    if intr_t is None:
-        return
+    (``intr_t`` is ``inp.intr_t``: None without intrusion, when numba compiles the call as
+    nothing (compile.pruned_when_none), so the paper's model compiles without it; an empty
+    table also leaves the resting poses)."""
     n = intr_t.shape[0]
     if n == 0:
         return
