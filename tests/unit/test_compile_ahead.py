@@ -6,6 +6,7 @@ The end-to-end run, in fresh processes with an empty cache, is in
 tests/integration/test_compile_ahead_cold.py.
 """
 
+import os
 import sys
 
 import pytest
@@ -112,3 +113,35 @@ def test_the_second_process_refuses_a_shared_cache(tmp_path, monkeypatch, capsys
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "elsewhere"))
     assert ca.main(["--into", str(tmp_path / "private")]) == 2
     assert "NUMBA_CACHE_DIR must be the --into folder" in capsys.readouterr().err
+
+
+def test_a_second_process_started_early_is_stopped_when_the_cache_is_warm(monkeypatch):
+    monkeypatch.setenv(ca.ENV_SWITCH, "1")
+    real = ca.subprocess.Popen
+    started = []
+
+    def child(cmd, **k):
+        p = real([sys.executable, "-c", "import time; time.sleep(60)"], **k)
+        started.append(p)
+        return p
+
+    monkeypatch.setattr(ca.subprocess, "Popen", child)
+    second = ca.SecondProcess()
+    folder = second._tmp.name
+    monkeypatch.setattr(ca, "_second_half_cached", lambda: True)
+    monkeypatch.setattr(ca, "compile_first_half", lambda problem=None: pytest.fail("compiled with a warm cache"))
+    assert ca.compile_in_two_processes(second=second) == "cached"
+    assert started[0].poll() is not None  # stopped, not left running
+    assert not os.path.exists(folder)
+
+
+def test_a_second_process_is_stopped_when_the_caller_fails_first(monkeypatch):
+    monkeypatch.setenv(ca.ENV_SWITCH, "1")
+    real = ca.subprocess.Popen
+    monkeypatch.setattr(ca.subprocess, "Popen", lambda cmd, **k: real([sys.executable, "-c", "import time; time.sleep(60)"], **k))
+    second = ca.SecondProcess()
+    child, folder = second._child, second._tmp.name
+    second.close()  # what the command line's finally does after, say, a bad parameter file
+    assert child.poll() is not None and not os.path.exists(folder)
+    monkeypatch.setenv(ca.ENV_SWITCH, "0")
+    assert ca.SecondProcess().status == "off"

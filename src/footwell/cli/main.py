@@ -87,34 +87,53 @@ def _import_figures() -> None:
     import footwell.io.figures  # noqa: F401
 
 
-def _compile_ahead() -> None:
+def _start_compile_ahead():
+    """The second process of a cold start (numerics/compile_ahead.py), started before this one
+    imports the kernels and loads the model (about 0.5 s earlier); stopped at once by
+    :func:`_compile_ahead` if the compile cache is warm."""
+    from footwell.numerics.compile_ahead import SecondProcess
+
+    return SecondProcess()
+
+
+def _compile_ahead(second=None) -> None:
     """A cold start's kernels compiled in two processes at once (numerics/compile_ahead.py); the
     figures' imports are done while this process waits for the second one."""
     from footwell.numerics.compile_ahead import compile_in_two_processes
 
-    status = compile_in_two_processes(log=lambda m: print(m, file=sys.stderr), while_waiting=_import_figures)
+    status = compile_in_two_processes(log=lambda m: print(m, file=sys.stderr), while_waiting=_import_figures, second=second)
     if status.startswith("alone"):
         print(f"note: kernels compiled in one process ({status[7:]})", file=sys.stderr)
 
 
 def cmd_reproduce(args) -> int:
-    from footwell.experiments.reproduce import run_reproduction
+    if args.uncertainty is not None:
+        return _reproduce_uncertainty(args)
+    second = _start_compile_ahead()
+    try:
+        from footwell.experiments.reproduce import run_reproduction
+
+        model = _load(args)
+        _compile_ahead(second)
+    finally:
+        second.close()
+    return run_reproduction(model, args)
+
+
+def _reproduce_uncertainty(args) -> int:
+    """`footwell reproduce --uncertainty N`: the paper's reproduction as a distribution (a study on Dask)."""
+    from footwell.experiments.uncertainty import markdown_report, run_uncertainty
 
     model = _load(args)
-    if args.uncertainty is not None:
-        from footwell.experiments.uncertainty import markdown_report, run_uncertainty
-
-        if args.uncertainty < 1:
-            raise FootwellInputError([Problem("option --uncertainty", f"{args.uncertainty} must be at least 1 sample")])
-        report, res = run_uncertainty(model, args.out, args.uncertainty, workers=args.workers, scheduler=args.scheduler,
-                                      overwrite=args.overwrite, resume=args.resume, record_timing=not args.no_timing, progress=True)
-        print_study(res)
-        print()
-        print(markdown_report(report))
-        print(f"written: {res.path}/uncertainty.json, fig10_uncertainty.png")
-        return 0
-    _compile_ahead()
-    return run_reproduction(model, args)
+    if args.uncertainty < 1:
+        raise FootwellInputError([Problem("option --uncertainty", f"{args.uncertainty} must be at least 1 sample")])
+    report, res = run_uncertainty(model, args.out, args.uncertainty, workers=args.workers, scheduler=args.scheduler,
+                                  overwrite=args.overwrite, resume=args.resume, record_timing=not args.no_timing, progress=True)
+    print_study(res)
+    print()
+    print(markdown_report(report))
+    print(f"written: {res.path}/uncertainty.json, fig10_uncertainty.png")
+    return 0
 
 
 def cmd_sensitivity(args) -> int:
@@ -130,12 +149,16 @@ def cmd_sensitivity(args) -> int:
 
 
 def cmd_simulate(args) -> int:
-    from footwell.experiments.run_scenario import print_result, run_scenario_file
-    from footwell.io.scenario_file import load_scenario
+    second = _start_compile_ahead()
+    try:
+        from footwell.experiments.run_scenario import print_result, run_scenario_file
+        from footwell.io.scenario_file import load_scenario
 
-    sf = load_scenario(args.scenario)
-    model = _load(args)
-    _compile_ahead()
+        sf = load_scenario(args.scenario)
+        model = _load(args)
+        _compile_ahead(second)
+    finally:
+        second.close()
     summary, result = run_scenario_file(model, sf, args.out, overwrite=args.overwrite, progress=lambda m: print(m, file=sys.stderr),
                                         record_timing=not args.no_timing)
     print_result(summary)

@@ -22,7 +22,9 @@ and scenarios have the same types (footwell builds their arrays with fixed dtype
 tests/unit/test_compile_ahead.py checks that a crash simulation asks for these very ones. Whatever goes
 wrong in the second process (it fails, is killed, or compiles other types) costs only time:
 this process then compiles what it needs itself, as before. Nothing is started when the
-kernels are in the cache already, or with ``FOOTWELL_COMPILE_AHEAD=0``.
+kernels are in the cache already, or with ``FOOTWELL_COMPILE_AHEAD=0``. The command line starts
+the second process first thing (:class:`SecondProcess`, before it imports the kernels and loads
+the model) and stops it again at once if the cache turns out to be warm.
 """
 
 from __future__ import annotations
@@ -36,9 +38,6 @@ import sys
 import tempfile
 import time
 from pathlib import Path
-
-import numba
-import numpy as np
 
 #: the environment variable that turns the second process off ("0")
 ENV_SWITCH = "FOOTWELL_COMPILE_AHEAD"
@@ -59,6 +58,9 @@ def _default_problem():
 
 def _bdf_signature(model, sc, x0, inp):
     """numba argument types of bdf_resume_kernel as simulation.run_integrator calls it."""
+    import numba
+    import numpy as np
+
     from footwell.numerics import integrators as integ
     from footwell.numerics.kernel_pointers import evaluate_pointer, jacobian_pointer, types_of
     from footwell.simulation import integrator_arguments
@@ -74,6 +76,9 @@ def _bdf_signature(model, sc, x0, inp):
 
 def _outputs_signature(model, inp, x0):
     """numba argument types of outputs_into_kernel as rhs.outputs_into calls it."""
+    import numba
+    import numpy as np
+
     from footwell.numerics.kernel_pointers import evaluate_pointer, types_of
     from footwell.numerics.rhs import NOUT
 
@@ -124,43 +129,90 @@ def _second_half_cached() -> bool:
     return all(_cache_files(d)[0].exists() for d in _second_kernels())
 
 
-def compile_in_two_processes(log=None, while_waiting=None) -> str:
-    """Compile a cold start's kernels in this process and a second one at once (see the module's
-    docstring). ``while_waiting`` (no arguments), if given, runs once this process's share is
-    compiled and before it waits for the second: work the caller needs later anyway (such as
-    imports), done while this process would otherwise sit idle. Returns what was done: "cached"
-    (nothing to do), "off", "two processes", or "alone: <reason>" (the second process failed;
-    this one compiled its own share only)."""
-    if os.environ.get(ENV_SWITCH, "1") == "0":
-        return "off"
-    if _second_half_cached():
-        return "cached"
-    t0 = time.perf_counter()
-    with tempfile.TemporaryDirectory(prefix="footwell-compile-") as tmp:
-        env = dict(os.environ, NUMBA_CACHE_DIR=tmp, **{ENV_SWITCH: "0"})
+class SecondProcess:
+    """The second process of a cold start, started when this object is made, so that a caller
+    can start it first thing (it compiles the default model's kernels, whatever this process
+    does meanwhile) and hand it to :func:`compile_in_two_processes` later. If the cache turns out
+    to be warm by then, it is stopped. Nothing is started with ``FOOTWELL_COMPILE_AHEAD=0``.
+    :meth:`close` stops it and removes its folder if it was never waited for (call it in a
+    ``finally``)."""
+
+    def __init__(self):
+        self.t0 = time.perf_counter()
+        self.status = None  # set when there is nothing (more) to wait for
+        self._child = None
+        self._tmp = None
+        if os.environ.get(ENV_SWITCH, "1") == "0":
+            self.status = "off"
+            return
+        self._tmp = tempfile.TemporaryDirectory(prefix="footwell-compile-")
+        env = dict(os.environ, NUMBA_CACHE_DIR=self._tmp.name, **{ENV_SWITCH: "0"})
         try:
-            child = subprocess.Popen([sys.executable, "-m", "footwell.numerics.compile_ahead", "--into", tmp], env=env,
-                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+            self._child = subprocess.Popen([sys.executable, "-m", "footwell.numerics.compile_ahead", "--into", self._tmp.name], env=env,
+                                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         except OSError as e:
-            return f"alone: the second process did not start ({e})"
-        problem = _default_problem()
-        compile_first_half(problem)
-        t_here = time.perf_counter() - t0
-        if while_waiting is not None:
-            while_waiting()
+            self.status = f"alone: the second process did not start ({e})"
+            self.close()
+
+    def finish(self, log=None, while_waiting=None) -> str:
+        """Compile this process's share, run ``while_waiting``, wait for the second process and
+        adopt its cache files (see :func:`compile_in_two_processes`); returns the status."""
+        if self.status is not None:
+            return self.status
         try:
-            out, err = child.communicate(timeout=WAIT_S)
-        except subprocess.TimeoutExpired:
-            child.kill()
-            child.communicate()
-            return f"alone: the second process took over {WAIT_S:.0f} s"
-        if child.returncode != 0:
-            return f"alone: the second process failed ({(err or '').strip().splitlines()[-1:] or child.returncode})"
-        copied = _adopt(json.loads(out.strip().splitlines()[-1]))
-    if log is not None:
-        log(f"compiled in two processes in {time.perf_counter() - t0:.1f} s (this one's share {t_here:.1f} s; "
-            f"{copied} kernels from the second)")
-    return "two processes"
+            if _second_half_cached():
+                self.status = "cached"
+                return self.status
+            compile_first_half(_default_problem())
+            t_here = time.perf_counter() - self.t0
+            if while_waiting is not None:
+                while_waiting()
+            try:
+                out, err = self._child.communicate(timeout=WAIT_S)
+            except subprocess.TimeoutExpired:
+                self.status = f"alone: the second process took over {WAIT_S:.0f} s"
+                return self.status
+            if self._child.returncode != 0:
+                self.status = f"alone: the second process failed ({(err or '').strip().splitlines()[-1:] or self._child.returncode})"
+                return self.status
+            copied = _adopt(json.loads(out.strip().splitlines()[-1]))
+            if log is not None:
+                log(f"compiled in two processes in {time.perf_counter() - self.t0:.1f} s (this one's share {t_here:.1f} s; "
+                    f"{copied} kernels from the second)")
+            self.status = "two processes"
+            return self.status
+        finally:
+            self.close()
+
+    def close(self) -> None:
+        """Stop the second process if it still runs, and remove its cache folder."""
+        if self._child is not None and self._child.poll() is None:
+            self._child.kill()
+            self._child.communicate()
+        if self._tmp is not None:
+            self._tmp.cleanup()
+            self._tmp = None
+
+
+def compile_in_two_processes(log=None, while_waiting=None, second: SecondProcess | None = None) -> str:
+    """Compile a cold start's kernels in this process and a second one at once (see the module's
+    docstring). ``second``: a :class:`SecondProcess` the caller started earlier; without one,
+    nothing is started when the cache is warm or the switch is off. ``while_waiting`` (no
+    arguments), if given, runs once this process's share is compiled and before it waits for
+    the second: work the caller needs later anyway (such as imports), done while this process
+    would otherwise sit idle. Returns what was done: "cached" (nothing to do), "off", "two
+    processes", or "alone: <reason>" (the second process failed; this one compiled its own
+    share only)."""
+    if second is None:
+        if os.environ.get(ENV_SWITCH, "1") == "0":
+            return "off"
+        if _second_half_cached():
+            return "cached"
+        second = SecondProcess()
+    try:
+        return second.finish(log, while_waiting)
+    finally:
+        second.close()
 
 
 def _adopt(files: dict) -> int:
