@@ -15,6 +15,7 @@ traceback; a simulation that fails ends with exit code 3.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import sys
 
@@ -87,36 +88,32 @@ def _import_figures() -> None:
     import footwell.io.figures  # noqa: F401
 
 
-def _start_compile_ahead():
-    """The second process of a cold start (numerics/compile_ahead.py), started before this one
-    imports the kernels and loads the model (about 0.5 s earlier); stopped at once by
-    :func:`_compile_ahead` if the compile cache is warm."""
-    from footwell.numerics.compile_ahead import SecondProcess
+@contextlib.contextmanager
+def _compiling_ahead():
+    """A cold start's kernels compiled in two processes at once (numerics/compile_ahead.py). The
+    second process starts on entry, before the block imports the kernels and loads the model
+    (about 0.5 s earlier); when the block is done, this process compiles its share (nothing if
+    the cache is warm: the second process is then stopped) and imports the figures while it
+    waits. If the block fails, the second process is stopped."""
+    from footwell.numerics.compile_ahead import SecondProcess, compile_in_two_processes
 
-    return SecondProcess()
-
-
-def _compile_ahead(second=None) -> None:
-    """A cold start's kernels compiled in two processes at once (numerics/compile_ahead.py); the
-    figures' imports are done while this process waits for the second one."""
-    from footwell.numerics.compile_ahead import compile_in_two_processes
-
-    status = compile_in_two_processes(log=lambda m: print(m, file=sys.stderr), while_waiting=_import_figures, second=second)
-    if status.startswith("alone"):
-        print(f"note: kernels compiled in one process ({status[7:]})", file=sys.stderr)
+    second = SecondProcess()
+    try:
+        yield
+        status = compile_in_two_processes(log=lambda m: print(m, file=sys.stderr), while_waiting=_import_figures, second=second)
+        if status.startswith("alone"):
+            print(f"note: kernels compiled in one process ({status[7:]})", file=sys.stderr)
+    finally:
+        second.close()
 
 
 def cmd_reproduce(args) -> int:
     if args.uncertainty is not None:
         return _reproduce_uncertainty(args)
-    second = _start_compile_ahead()
-    try:
+    with _compiling_ahead():
         from footwell.experiments.reproduce import run_reproduction
 
         model = _load(args)
-        _compile_ahead(second)
-    finally:
-        second.close()
     return run_reproduction(model, args)
 
 
@@ -149,16 +146,12 @@ def cmd_sensitivity(args) -> int:
 
 
 def cmd_simulate(args) -> int:
-    second = _start_compile_ahead()
-    try:
+    with _compiling_ahead():
         from footwell.experiments.run_scenario import print_result, run_scenario_file
         from footwell.io.scenario_file import load_scenario
 
         sf = load_scenario(args.scenario)
         model = _load(args)
-        _compile_ahead(second)
-    finally:
-        second.close()
     summary, result = run_scenario_file(model, sf, args.out, overwrite=args.overwrite, progress=lambda m: print(m, file=sys.stderr),
                                         record_timing=not args.no_timing)
     print_result(summary)

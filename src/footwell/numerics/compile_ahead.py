@@ -209,10 +209,7 @@ def compile_in_two_processes(log=None, while_waiting=None, second: SecondProcess
         if _second_half_cached():
             return "cached"
         second = SecondProcess()
-    try:
-        return second.finish(log, while_waiting)
-    finally:
-        second.close()
+    return second.finish(log, while_waiting)  # which stops the second process however it ends
 
 
 def _adopt(files: dict) -> int:

@@ -40,9 +40,9 @@ Two versions compute the same sums:
   without early exits (``linear_spring_damper`` and ``smooth_coulomb_friction`` written out,
   unloaded points giving zero). Two passes: :func:`segment_loads_grouped` (the segments) and,
   only when there are corners, :func:`corner_loads_grouped` (through
-  :func:`corner_loads_if_any`, which numba compiles to nothing for a model without them); the
-  state derivative calls the two itself (numerics/rhs.py), so that with the corner contact off
-  it runs and compiles exactly what it did before the corners existed. About twice as fast as the reference (docs/performance.md).
+  :func:`corner_loads_if_any`, which numba compiles to nothing for a model without them), so
+  that with the corner contact off the state derivative runs and compiles exactly what it did
+  before the corners existed. About twice as fast as the reference (docs/performance.md).
   tests/unit/test_contact_loads.py checks that both give the same loads.
 """
 
@@ -214,7 +214,7 @@ def contact_loads_per_point(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo,
     return max_pen_foot, max_pen_seat
 
 
-@njit_noalloc
+@njit_inline  # inlined into the state derivative: its two calls, as if written there
 def contact_loads_grouped(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, out, want_out, o_reg):
     """Same loads, outputs and returns as :func:`contact_loads_per_point`, summed group by group
     (another order of the same sums): :func:`segment_loads_grouped`, then, only when there are

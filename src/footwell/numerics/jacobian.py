@@ -119,7 +119,7 @@ from footwell.model.assembly import LAW_FOOT, LAW_KNEE
 from footwell.model.layout import NMUS, NQ, NX
 from footwell.numerics.compile import njit, njit_inline, njit_noalloc, njit_pointer_target, pruned_when_none
 from footwell.numerics.contact_loads import corner_point
-from footwell.numerics.rhs import STATUS_OK, belt_rest_length_now, evaluate
+from footwell.numerics.rhs import STATUS_OK, belt_rest_length_now, evaluate, restraint_options_on
 from footwell.physics.activation_dynamics import activation_interval, activation_now
 from footwell.physics.muscle_hill_gerritsen1998 import ce_velocity
 from footwell.physics.passive_riener_edrich1999 import RAD2DEG
@@ -238,7 +238,7 @@ def belt_options_loads_if_any(options, t, b, lx, ly, bx, by, blen, kb, rest, om,
     """:func:`belt_options_loads` when a restraint option is on (then True), else nothing (False:
     the caller adds the paper's belt). ``options`` is ``inp.belt_force_limit``, None when no
     option is on: numba then compiles the call as False (compile.pruned_when_none)."""
-    if not (inp.belt_damping_on or inp.pretension_on or inp.limiter_on):
+    if not restraint_options_on(inp):
         return False
     belt_options_loads(t, b, lx, ly, bx, by, blen, kb, rest, om, ovel, vv, inp, a)
     return True

@@ -25,7 +25,7 @@ from footwell.model.schema import MUSCLE_NAMES
 from footwell.numerics.compile import njit, njit_inline, njit_noalloc, njit_pointer_target, pruned_when_none
 from footwell.numerics.kernel_pointers import pointers_for
 from footwell.numerics.linalg import cholesky_solve_inplace
-from footwell.numerics.contact_loads import contact_force_distal_of, corner_loads_if_any, segment_loads_grouped
+from footwell.numerics.contact_loads import contact_force_distal_of, contact_loads_grouped
 from footwell.physics.activation_dynamics import activation_interval, activation_now
 from footwell.physics.contact_laws import belt_force, belt_tension, pretensioner_pull_in
 from footwell.physics.intrusion import NPOSE, intrusion_now, surface_poses
@@ -181,11 +181,7 @@ def evaluate(t, x, m, inp, ws, dx, out):
     surface_poses(t, m, inp, vd, vv, pose)
 
     # ---- contact points ----
-    # (contact_loads_grouped's two passes; without corners the second compiles to nothing)
-    max_pen_foot, max_pen_seat = segment_loads_grouped(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, out, want_out, _O_REG)
-    pen_f, pen_s = corner_loads_if_any(m.corners, m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, out, want_out, _O_REG)
-    max_pen_foot = max(max_pen_foot, pen_f)
-    max_pen_seat = max(max_pen_seat, pen_s)
+    max_pen_foot, max_pen_seat = contact_loads_grouped(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, out, want_out, _O_REG)
 
     # ---- belts (on the HAT) ----
     if inp.belts_on:
@@ -379,11 +375,11 @@ def intrusion_outputs(intr_t, t, inp, out):
     n_in = intr_t.shape[0]
     if n_in == 0:
         return
-    i_in = activation_interval(t, inp.intr_t) if n_in > 1 else 0
+    i_in = activation_interval(t, intr_t) if n_in > 1 else 0
     for k in range(2):
-        dxk, _ = intrusion_now(t, 3 * k, i_in, inp.intr_t, inp.intr_p, inp.intr_v)
-        dyk, _ = intrusion_now(t, 3 * k + 1, i_in, inp.intr_t, inp.intr_p, inp.intr_v)
-        thk, _ = intrusion_now(t, 3 * k + 2, i_in, inp.intr_t, inp.intr_p, inp.intr_v)
+        dxk, _ = intrusion_now(t, 3 * k, i_in, intr_t, inp.intr_p, inp.intr_v)
+        dyk, _ = intrusion_now(t, 3 * k + 1, i_in, intr_t, inp.intr_p, inp.intr_v)
+        thk, _ = intrusion_now(t, 3 * k + 2, i_in, intr_t, inp.intr_p, inp.intr_v)
         out[_O_INTR + 3 * k] = -dxk
         out[_O_INTR + 3 * k + 1] = dyk
         out[_O_INTR + 3 * k + 2] = math.degrees(thk)
@@ -475,9 +471,15 @@ def belt_tension_now(options, t, b, px, py, ax, ay, length, k, rest, origin, ome
     (contact_laws.belt_tension), or :func:`belt_with_options` when a restraint option is on.
     ``options`` is ``inp.belt_force_limit``: None when no option is on, and then numba compiles
     the call as the paper's belt alone (compile.pruned_when_none)."""
-    if not (inp.belt_damping_on or inp.pretension_on or inp.limiter_on):
+    if not restraint_options_on(inp):
         return belt_tension(length, rest, k), rest
     return belt_with_options(t, b, px, py, ax, ay, length, k, rest, origin, omega, ovel, vv, inp)
+
+
+@njit_inline
+def restraint_options_on(inp):
+    """Whether any restraint option (belt damping, pretensioner, load limiter) is on."""
+    return inp.belt_damping_on or inp.pretension_on or inp.limiter_on
 
 
 @njit_noalloc  # a call of its own: only the restraint options use it, and inlining it cost compile time

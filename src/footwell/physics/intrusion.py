@@ -298,11 +298,11 @@ def intruded_poses(intr_t, t, m, inp, vd, vv, pose):
         return
     surf = m.surfaces
     frame = m.surf_frame
-    i = activation_interval(t, inp.intr_t) if n > 1 else 0
+    i = activation_interval(t, intr_t) if n > 1 else 0
     for k in range(2):
-        dx, vx = intrusion_now(t, 3 * k, i, inp.intr_t, inp.intr_p, inp.intr_v)
-        dy, vy = intrusion_now(t, 3 * k + 1, i, inp.intr_t, inp.intr_p, inp.intr_v)
-        th, w = intrusion_now(t, 3 * k + 2, i, inp.intr_t, inp.intr_p, inp.intr_v)
+        dx, vx = intrusion_now(t, 3 * k, i, intr_t, inp.intr_p, inp.intr_v)
+        dy, vy = intrusion_now(t, 3 * k + 1, i, intr_t, inp.intr_p, inp.intr_v)
+        th, w = intrusion_now(t, 3 * k + 2, i, intr_t, inp.intr_p, inp.intr_v)
         c = math.cos(th)
         s = math.sin(th)
         px = m.intr_pivot[k, 0]
