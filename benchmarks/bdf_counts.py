@@ -23,7 +23,7 @@ def counts(model, sc, solver, t_end):
     inp = make_inputs(model, sc, x0)
     c = np.zeros(4)
     r = integ.bdf(0.0, x0, t_end, np.array([t_end]), model.arrays, inp, solver.rtol, solver.atol_vector(), 0.0, solver.max_step_s,
-                  10**7, STATE_BOUNDS, np.zeros((1, x0.size)), c, np.zeros((0, 3)))
+                  10**7, STATE_BOUNDS, np.zeros((1, x0.size)), c, np.zeros((0, 3)), solver.newton_tol)
     return r[4], r[5], r[6], c
 
 

@@ -37,7 +37,7 @@ def main():
 
     def braking():
         integ.bdf(0.0, x0, 4.0, np.array([4.0]), model.arrays, inp, s.rtol, s.atol_vector(), 0.0, s.max_step_s, s.max_steps,
-                  STATE_BOUNDS, np.zeros((1, x0.size)), np.zeros(4), np.zeros((0, 3)))
+                  STATE_BOUNDS, np.zeros((1, x0.size)), np.zeros(4), np.zeros((0, 3)), s.newton_tol)
 
     print(f"braking 4 s, integration alone: {1e3 * fastest(braking, 25):.2f} ms")
     try:

@@ -51,7 +51,7 @@ def jacobians(method, model, sc, solver):
         args = (ta, y, tb, t_out, model.arrays, inp, solver.rtol, atol, 0.0, solver.max_step_s, 10**7, STATE_BOUNDS, x_out)
         if method == "bdf":
             c = np.zeros(4)
-            integ.bdf(*args, c, np.zeros((0, 3)))
+            integ.bdf(*args, c, np.zeros((0, 3)), solver.newton_tol)
             total += int(c[0])
         elif method == "ros34pw2":
             res = integ.ros34pw2(*args, solver.jacobian_reuse, False, np.empty(24), np.empty(1))

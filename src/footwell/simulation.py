@@ -55,6 +55,9 @@ class SolverOptions:
     max_steps: int = 1_000_000
     output_interval_s: float = 1e-4
     jacobian_reuse: int = 20
+    #: method bdf: the Newton iteration's tolerance in units of the error weights (None: scipy's
+    #: rule, min(0.03, sqrt(rtol))); see footwell.numerics.integrators.bdf_newton_tol
+    newton_tol: float | None = None
 
     def tightened(self, factor: float) -> "SolverOptions":
         """The same options with both tolerances divided by ``factor``."""
@@ -561,7 +564,7 @@ def run_integrator(method, A, inp, opts, atol, x0, ta, tb, t_out, x_out, pipe=No
     if pipe is not None:
         if method != "bdf":
             raise ValueError(f"outputs during the integration need method bdf, not {method!r}")
-        state = integ.new_bdf_state(x0.size)
+        state = integ.new_bdf_state(x0.size, float(opts.rtol), opts.newton_tol)
         counters = np.zeros(4)
         trace = np.zeros((0, 3))
         keep = t_out.size if pipe_rows is None else pipe_rows
@@ -583,7 +586,7 @@ def run_integrator(method, A, inp, opts, atol, x0, ta, tb, t_out, x_out, pipe=No
     if method == "ros34pw2":
         return integ.ros34pw2(*args, opts.jacobian_reuse, False, np.empty(x0.size), np.empty(1))
     if method == "bdf":
-        return integ.bdf(*args, np.zeros(4), np.zeros((0, 3)))
+        return integ.bdf(*args, np.zeros(4), np.zeros((0, 3)), opts.newton_tol)
     return integ.auto_switching(*args, opts.jacobian_reuse)
 
 

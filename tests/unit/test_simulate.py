@@ -209,3 +209,39 @@ def test_outputs_while_integrating_equal_one_pass_after(model):
     res = _integrate_phases(model.arrays, inp, sc.solver, sc.solver.atol_vector(), design_state(model), r.t.copy(), x_out, 0.0, 0.15, 0.02)
     assert res[1] == r.t.size
     np.testing.assert_array_equal(x_out, r.x)
+
+
+def test_bdf_newton_tolerance(model):
+    """The BDF's Newton tolerance: scipy's rule by default, a given value otherwise (stored in the
+    state the kernel reads), refused when not positive; a looser one saves Newton iterations on
+    the braking transient and ends within the error tolerance of the default's end state."""
+    import math
+
+    from footwell.experiments.braking import BRAKING_SOLVER
+    from footwell.numerics import integrators as integ
+    from footwell.simulation import STATE_BOUNDS
+
+    assert integ.bdf_newton_tol(3e-6) == pytest.approx(math.sqrt(3e-6))
+    assert integ.bdf_newton_tol(1e-2) == 0.03 and integ.bdf_newton_tol(1e-13) == pytest.approx(2.2e-2)
+    assert integ.bdf_newton_tol(3e-6, 0.3) == 0.3
+    for bad in (0.0, -1.0, math.nan, math.inf):
+        with pytest.raises(ValueError, match="newton_tol must be a positive number"):
+            integ.bdf_newton_tol(1e-6, bad)
+    assert integ.new_bdf_state(24).scal[integ._BS_NEWTON_TOL] == 0.0  # the kernel's own rule
+    assert integ.new_bdf_state(24, 3e-6, 0.3).scal[integ._BS_NEWTON_TOL] == 0.3
+    assert BRAKING_SOLVER.newton_tol == 0.3 and SolverOptions().newton_tol is None
+
+    x0 = design_state(model)
+    sc = Scenario(activations={"vasti": 0.29, "soleus": 0.18}, initial_state=x0, pulse=None, end_time_s=0.3)
+    inp = make_inputs(model, sc, x0)
+    s = BRAKING_SOLVER
+    args = (0.0, x0, 0.3, np.array([0.3]), model.arrays, inp, s.rtol, s.atol_vector(), 0.0, s.max_step_s, s.max_steps, STATE_BOUNDS)
+    ends, iterations = {}, {}
+    for tol in (None, 0.3):
+        x_end, c = np.zeros((1, 24)), np.zeros(4)
+        r = integ.bdf(*args, x_end, c, np.zeros((0, 3)), tol)
+        assert r[0] == integ.SUCCESS
+        ends[tol], iterations[tol] = x_end[0], c[1]
+    assert iterations[0.3] < 0.9 * iterations[None]
+    weights = s.atol_vector() + s.rtol * np.abs(ends[None])
+    assert np.max(np.abs(ends[0.3] - ends[None]) / weights) < 100.0

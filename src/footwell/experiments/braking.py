@@ -58,9 +58,12 @@ class BrakingTargets:
 #: Jacobian (numerics/integrators.bdf). Kept tighter than the crash's: the optimiser
 #: differentiates these runs by finite differences, and the crash peaks depend on the end state
 #: (benchmarks/tolerance_scan.py: with 3e-6 here and 3e-5 in the crash no peak moves by 1e-3
-#: under 100x tighter tolerances; with 1e-5 here, 9.6e-4)
+#: under 100x tighter tolerances; with 1e-5 here, 9.6e-4). The Newton iteration stops at 0.3
+#: of the error weights, CVODE's order (nlscoef 0.1 of its local error test) rather than
+#: scipy's sqrt(rtol) = 1.7e-3: a quarter fewer evaluations, and the crash peaks still move by
+#: less than 1e-3 under 100x tighter tolerances (docs/performance.md, sixth round)
 BRAKING_SOLVER = SolverOptions(method="bdf", pre_impact_method="bdf", rtol=3e-6, atol=3e-8, max_step_s=0.05, output_interval_s=0.05,
-                               jacobian_reuse=20)
+                               jacobian_reuse=20, newton_tol=0.3)
 
 
 @dataclass

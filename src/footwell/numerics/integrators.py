@@ -808,7 +808,7 @@ def _rms_scaled(v, scale):
 
 #: the slots of BDFState.scal: whether started, then the scalars the step loop carries
 (_BS_STARTED, _BS_T, _BS_H, _BS_ORDER, _BS_NEQUAL, _BS_LUOK, _BS_LUC, _BS_JACCUR, _BS_RATE, _BS_STEPS, _BS_NFEV, _BS_NACC,
- _BS_NREJ, _BS_IOUT) = range(14)
+ _BS_NREJ, _BS_IOUT, _BS_NEWTON_TOL) = range(15)
 
 #: everything :func:`bdf_resume` carries from one step to the next: the scalars (slots _BS_*),
 #: the difference array D, the Jacobian J, the factorised reduced W matrix (W, piv) and y; then
@@ -822,12 +822,30 @@ BDFState = namedtuple("BDFState", ["scal", "D", "J", "W", "piv", "y", "ws", "jws
 (_BV_F, _BV_YPRED, _BV_YNEW, _BV_PSI, _BV_DCOR, _BV_DY, _BV_SCALE, _BV_YTMP, _BV_FTMP) = range(9)
 
 
-def new_bdf_state(n):
-    """A fresh :data:`BDFState` for a state of size n (not started). Made in Python, once per
+def bdf_newton_tol(rtol, newton_tol=None):
+    """The Newton iteration's tolerance on the estimated error of its iterate, in units of the
+    error weights atol + rtol |y| (the local error test passes at 1 / error constant, 3-10 in
+    those units). ``newton_tol`` None: scipy's rule, max(10 eps / rtol, min(0.03, sqrt(rtol))),
+    which at tight tolerances asks the iteration for far less than a thousandth of the local
+    error (1.7e-3 at the braking's rtol 3e-6). CVODE converges at a tenth of its local error
+    test (Hindmarsh et al. 2005, ACM TOMS 31:363, nlscoef 0.1), 0.3-1 in these units."""
+    if newton_tol is None:
+        return max(10.0 * 2.2e-16 / rtol, min(0.03, math.sqrt(rtol)))
+    if not (newton_tol > 0.0 and math.isfinite(newton_tol)):
+        raise ValueError(f"newton_tol must be a positive number, got {newton_tol!r}")
+    return max(10.0 * 2.2e-16 / rtol, float(newton_tol))
+
+
+def new_bdf_state(n, rtol=None, newton_tol=None):
+    """A fresh :data:`BDFState` for a state of size n (not started), for an integration at
+    ``rtol`` with the Newton tolerance :func:`bdf_newton_tol` (rtol, newton_tol) (with rtol
+    None, the kernel applies scipy's rule to the rtol it is given). Made in Python, once per
     integration: compiling it cost a cold start about 1 s (benchmarks/compile_profile.py), and
     its arrays have the very types the compiled constructors give them."""
     k = BDF_MAX_ORDER + 1
-    return BDFState(np.zeros(16), np.zeros((BDF_MAX_ORDER + 3, n)), np.empty((n, n)), np.empty((n - NQ, n - NQ)),
+    scal = np.zeros(16)
+    scal[_BS_NEWTON_TOL] = 0.0 if rtol is None else bdf_newton_tol(rtol, newton_tol)
+    return BDFState(scal, np.zeros((BDF_MAX_ORDER + 3, n)), np.empty((n, n)), np.empty((n - NQ, n - NQ)),
                     np.zeros(n - NQ, dtype=np.int64), np.empty(n), new_workspace.py_func(), new_jacobian_workspace.py_func(),
                     np.empty((k, k)), np.empty((k, k)), np.empty((k, k)), np.empty(k), np.empty((9, n)), np.empty(n - NQ),
                     np.empty(1))
@@ -864,7 +882,8 @@ def bdf_resume_kernel(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_s
     of the rows already written be computed while it integrates on). Counts are totals.
 
     The Newton iteration stops when the estimated error of its iterate, rate / (1 - rate) times
-    the last correction's norm, is below newton_tol (scipy's test). After the first iteration,
+    the last correction's norm, is below newton_tol (scipy's test), the tolerance S was made
+    with (:func:`new_bdf_state`, :func:`bdf_newton_tol`; scipy's rule if none). After the first iteration,
     whose own rate is not known yet, the rate last measured with the same factorised W stands in
     for it, as CVODE's crate does (Hindmarsh et al. 2005, ACM TOMS 31:363); a new factorisation
     forgets it. That saves a second evaluation in steps whose first correction is already small.
@@ -884,7 +903,7 @@ def bdf_resume_kernel(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_s
     f, ypred, ynew, psi, dcor = v[_BV_F], v[_BV_YPRED], v[_BV_YNEW], v[_BV_PSI], v[_BV_DCOR]
     dy, scale, ytmp, ftmp = v[_BV_DY], v[_BV_SCALE], v[_BV_YTMP], v[_BV_FTMP]
     D, J, W, piv, y, sc = S.D, S.J, S.W, S.piv, S.y, S.scal
-    newton_tol = max(10.0 * 2.2e-16 / rtol, min(0.03, math.sqrt(rtol)))
+    newton_tol = sc[_BS_NEWTON_TOL] if sc[_BS_NEWTON_TOL] > 0.0 else max(10.0 * 2.2e-16 / rtol, min(0.03, math.sqrt(rtol)))
     err = 0.0
     if sc[_BS_STARTED] == 0.0:
         for i in range(n):
@@ -1102,9 +1121,10 @@ def bdf_resume(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, b
                              trace, S, iout_stop, f_eval, f_jac)
 
 
-def bdf(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bounds, x_out, counters, trace):
+def bdf(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bounds, x_out, counters, trace, newton_tol=None):
     """:func:`bdf_resume` in one go, from a fresh state: same arguments and returns as
-    :func:`dopri5`, plus ``counters`` and ``trace`` (see bdf_resume). A Python function: a
-    compiled wrapper would compile bdf_resume's code a second time (numba links callees in)."""
+    :func:`dopri5`, plus ``counters`` and ``trace`` (see bdf_resume) and the Newton tolerance
+    (:func:`bdf_newton_tol`). A Python function: a compiled wrapper would compile bdf_resume's
+    code a second time (numba links callees in)."""
     return bdf_resume(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_steps, bounds, x_out, counters, trace,
-                      new_bdf_state(x0.shape[0]), t_out.shape[0])
+                      new_bdf_state(x0.shape[0], rtol, newton_tol), t_out.shape[0])
