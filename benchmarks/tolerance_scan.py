@@ -5,6 +5,7 @@ from docs/reproduction.md), runs the 4 s braking at each braking rtol and at 100
 the three crashes at each crash rtol (atol = rtol / 100, and rtol for the velocities as in
 CRASH_SOLVER) and at 100x tighter, all with one
 integration method, and prints the largest relative change of a crash peak and the evaluations.
+``--wide``: 15 neighbouring cases instead (WIDE_CASES), and the spread of their largest changes.
 The reproduction's convergence bound is 1e-3 (issue 12; the tests' bound is 1 %).
 """
 
@@ -26,6 +27,15 @@ CASES = (
     ("toepan 40 deg", {"vehicle.toepan.angle_deg": 40.0}, {"hamstrings": 0.033, "vasti": 0.266, "soleus": 0.222}),
     ("toepan 50 deg", {"vehicle.toepan.angle_deg": 50.0}, {"vasti": 0.315, "soleus": 0.168}),
 )
+#: --wide: 15 neighbours of the default, five toepan angles by three activation sets (not
+#: optima: braking forces and heel gaps near the targets), to see the spread of the peaks'
+#: changes rather than three draws of it
+WIDE_CASES = tuple(
+    (f"toepan {ang:g} deg, act. {k}", {"vehicle.toepan.angle_deg": ang}, act)
+    for ang in (38.0, 42.0, 45.0, 48.0, 52.0)
+    for k, act in enumerate(({"vasti": 0.288, "soleus": 0.183}, {"vasti": 0.26, "soleus": 0.21},
+                             {"vasti": 0.31, "soleus": 0.16, "hamstrings": 0.02}))
+)
 
 
 def peaks(model, scenario):
@@ -38,8 +48,10 @@ def main(argv=None):
     ap.add_argument("--method", default=CRASH_SOLVER.method)
     ap.add_argument("--crash-rtol", type=float, nargs="*", default=[CRASH_SOLVER.rtol])
     ap.add_argument("--braking-rtol", type=float, nargs="*", default=[BRAKING_SOLVER.rtol])
+    ap.add_argument("--wide", action="store_true", help="the 15 cases of WIDE_CASES instead of the three of CASES")
     args = ap.parse_args(argv)
-    for label, overrides, act in CASES:
+    worst_of_case = []
+    for label, overrides, act in (WIDE_CASES if args.wide else CASES):
         model = load_model(overrides=overrides)
         a = np.array([act.get(n, 0.0) for n in MUSCLE_NAMES])
         for brtol in args.braking_rtol:
@@ -56,8 +68,11 @@ def main(argv=None):
                     (p, nf), (q, _) = peaks(model, sc[name]), peaks(model, sc_tight[name])
                     nfev += nf
                     worst = max(worst, float(np.max(np.abs(p - q) / np.maximum(np.abs(q), 1.0))))
+                worst_of_case.append(worst)
                 print(f"{label:14s} {args.method}: braking rtol {brtol:g}, crash rtol {rtol:g}: largest peak change against 100x tighter "
-                      f"{worst:.1e}; crash evaluations {nfev}")
+                      f"{worst:.1e}; crash evaluations {nfev}", flush=True)
+    w = np.array(worst_of_case)
+    print(f"{w.size} runs: largest change median {np.median(w):.1e}, largest {w.max():.1e}, above 1e-3 in {(w > 1e-3).sum()}")
 
 
 if __name__ == "__main__":
