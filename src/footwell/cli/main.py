@@ -83,8 +83,11 @@ def cmd_model(args) -> int:
     return 0
 
 
-def _import_figures() -> None:
-    """Import the figure module (matplotlib: about 0.4 s) ahead of its first use."""
+def _import_ahead() -> None:
+    """Import, ahead of their first use, the figure module (matplotlib: about 0.4 s) and the
+    braking optimiser's scipy.optimize (about 0.3 s, `python -X importtime`)."""
+    import scipy.optimize  # noqa: F401
+
     import footwell.io.figures  # noqa: F401
 
 
@@ -93,14 +96,14 @@ def _compiling_ahead():
     """A cold start's kernels compiled in two processes at once (numerics/compile_ahead.py). The
     second process starts on entry, before the block imports the kernels and loads the model
     (about 0.5 s earlier); when the block is done, this process compiles its share (nothing if
-    the cache is warm: the second process is then stopped) and imports the figures while it
-    waits. If the block fails, the second process is stopped."""
+    the cache is warm: the second process is then stopped) and imports the figures and the
+    optimiser while it waits. If the block fails, the second process is stopped."""
     from footwell.numerics.compile_ahead import SecondProcess, compile_in_two_processes
 
     second = SecondProcess()
     try:
         yield
-        status = compile_in_two_processes(log=lambda m: print(m, file=sys.stderr), while_waiting=_import_figures, second=second)
+        status = compile_in_two_processes(log=lambda m: print(m, file=sys.stderr), while_waiting=_import_ahead, second=second)
         if status.startswith("alone"):
             print(f"note: kernels compiled in one process ({status[7:]})", file=sys.stderr)
     finally:
