@@ -135,7 +135,7 @@ def print_table(summary: dict, stream=None) -> None:
 def reproduce(model, out_dir, route: str = "gradient", seed: int = 2004, quick: bool = False, sweep: bool = False,
               overwrite: bool = False, progress=None, record_timing: bool = True, workers=None, scheduler=None) -> dict:
     """Run the whole reproduction and write its files. Returns the summary dict."""
-    from footwell.io.figures import kinematics_figure, peaks_figure, time_history_figure
+    from footwell.io.figures import SeriesOnly, draw_in_two_processes, kinematics_figure, peaks_figure, time_history_figure
     from footwell.io.output import RunDirectory, write_json
     from footwell.io.results import timeseries_file_entry, write_timeseries_csv
 
@@ -209,14 +209,20 @@ def reproduce(model, out_dir, route: str = "gradient", seed: int = 2004, quick: 
     imp = scenarios["MN"].impact_time_s
     pp = {k: v.get("peak_F_RF_N") for k, v in PAPER["scenarios"].items()}
     progress("figures")
-    time_history_figure(results, "F_RF_N", "external rearfoot force F_RF (N)", "Fig. 6: rearfoot force", run.file("fig6_rearfoot_force.png"), imp, pp)
-    time_history_figure(results, "F_AT_N", "Achilles tendon force F_AT (N)", "Fig. 7: Achilles tendon force",
-                        run.file("fig7_achilles_force.png"), imp, {k: v.get("peak_F_AT_N") for k, v in PAPER["scenarios"].items()})
-    time_history_figure(results, "F_AJ_N", "ankle joint force (N)", "Fig. 8: ankle joint force F_AJ (solid) and bone-on-bone F_AJC (dashed)",
-                        run.file("fig8_ankle_force.png"), imp, {k: v.get("peak_F_AJ_N") for k, v in PAPER["scenarios"].items()},
-                        extra_series="F_AJC_N", extra_label="F_AJC")
-    kinematics_figure(model, results, (imp, imp + 0.04, imp + 0.08, imp + 0.12), run.file("fig9_kinematics.png"))
-    peaks_figure(summary["scenarios"], PAPER["scenarios"], run.file("fig10_peaks.png"))
+    # Figs. 6-8 in a second process (only their series pickled), Figs. 9-10 here meanwhile
+    series = {n: SeriesOnly(r, ("F_RF_N", "F_AT_N", "F_AJ_N", "F_AJC_N")) for n, r in results.items()}
+    paper_peak = {key: {k: v.get(key) for k, v in PAPER["scenarios"].items()} for key in ("peak_F_AT_N", "peak_F_AJ_N")}
+    draw_in_two_processes(
+        [(time_history_figure, (series, "F_RF_N", "external rearfoot force F_RF (N)", "Fig. 6: rearfoot force",
+                                run.file("fig6_rearfoot_force.png"), imp, pp), {}),
+         (time_history_figure, (series, "F_AT_N", "Achilles tendon force F_AT (N)", "Fig. 7: Achilles tendon force",
+                                run.file("fig7_achilles_force.png"), imp, paper_peak["peak_F_AT_N"]), {}),
+         (time_history_figure, (series, "F_AJ_N", "ankle joint force (N)",
+                                "Fig. 8: ankle joint force F_AJ (solid) and bone-on-bone F_AJC (dashed)",
+                                run.file("fig8_ankle_force.png"), imp, paper_peak["peak_F_AJ_N"]),
+          dict(extra_series="F_AJC_N", extra_label="F_AJC"))],
+        [(kinematics_figure, (model, results, (imp, imp + 0.04, imp + 0.08, imp + 0.12), run.file("fig9_kinematics.png")), {}),
+         (peaks_figure, (summary["scenarios"], PAPER["scenarios"], run.file("fig10_peaks.png")), {})])
     if sweep:
         from footwell.experiments.sweep import activation_sweep, write_sweep
 

@@ -255,3 +255,44 @@ def sweep_figure(levels, curves: dict, path, title: str):
     fig.tight_layout()
     save_figure(fig, path)
     plt.close(fig)
+
+
+class SeriesOnly:
+    """The part of a SimulationResult that :func:`time_history_figure` reads (t and some
+    outputs), so that a figure drawn in another process gets only that much pickled."""
+
+    def __init__(self, result, names):
+        self.t = result.t
+        self.outputs = {n: result.outputs[n] for n in names if n in result.outputs}
+
+
+def _draw_jobs(jobs) -> None:
+    for function, args, kwargs in jobs:
+        function(*args, **kwargs)
+
+
+def draw_in_two_processes(there: list, here: list) -> str:
+    """Draw the figures of ``there`` in a second process, forked from this one (matplotlib is
+    imported already), while this one draws those of ``here``; each job is (function, args,
+    kwargs) of module-level functions and picklable arguments. A figure costs 0.1-0.3 s, mostly
+    matplotlib's text layout and rendering, which hold the interpreter lock, so threads would
+    not overlap them. With one CPU, or where processes cannot be forked, all are drawn here in
+    turn; if the second process dies, its figures are drawn here afterwards. An error in a
+    figure is raised here. Returns how they were drawn ("two processes", "one process: ...")."""
+    import multiprocessing
+    import os
+    from concurrent.futures import ProcessPoolExecutor
+    from concurrent.futures.process import BrokenProcessPool
+
+    if not there or (os.cpu_count() or 1) < 2 or "fork" not in multiprocessing.get_all_start_methods():
+        _draw_jobs(there + here)
+        return "one process: one CPU or no fork"
+    with ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("fork")) as pool:
+        future = pool.submit(_draw_jobs, there)
+        _draw_jobs(here)
+        try:
+            future.result()
+        except BrokenProcessPool:
+            _draw_jobs(there)
+            return "one process: the second one died"
+    return "two processes"
