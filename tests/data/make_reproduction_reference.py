@@ -3,7 +3,10 @@ on the built-in defaults, first captured before any of the options beyond the pa
 existed (commit 55a2da7), and captured again at the commit it names when issue 12's BDF began to
 carry its Newton convergence rate from one step to the next: that moved every number by at most
 3.2e-4 relative (NM's pre-impact forces; the crash peaks by at most 2.2e-4), inside the 1e-3 that
-the tolerance convergence tests allow, and no option was touched in between.
+the tolerance convergence tests allow, and no option was touched in between. Captured a third
+time at session 19, when the braking runs' Newton tolerance (0.3 of the error weights) and the
+crash rtol (3e-6 instead of 1e-5) changed: every crash peak moved by at most 2.5e-4 relative
+(NM's F_RF), every other number by at most 1.3e-4; again no option was touched.
 
     python tests/data/make_reproduction_reference.py
 

@@ -174,3 +174,29 @@ def test_a_real_dask_scheduler_and_two_workers(study_file, two_workers, tmp_path
                 p.wait(timeout=30)
             except subprocess.TimeoutExpired:
                 p.kill()
+
+
+def test_overwrite_forgets_the_earlier_run(study_file, two_workers, tmp_path, model):
+    """--overwrite into a folder of an earlier run gives this run's results: the earlier run's
+    row parts (here with a peak changed to 1.0 N) and braking records (here with the vasti at
+    0.99) are not read back, and its merged table is replaced."""
+    from footwell.experiments.study import table_schema, write_part
+
+    full, _ = two_workers
+    sf = load_study(study_file, model)
+    out = tmp_path / "again"
+    (out / "braking").mkdir(parents=True)
+    stale = pq.read_table(full / "samples.parquet").to_pylist()
+    for r in stale:
+        r["peak_F_AT_N"] = 1.0
+    write_part(out, stale, table_schema(sf), 0)
+    for b in (full / "braking").glob("*.json"):
+        d = json.loads(b.read_text())
+        d["activations"] = {**d["activations"], "vasti": 0.99}
+        (out / "braking" / b.name).write_text(json.dumps(d))
+    shutil.copy(full / "samples.parquet", out / "samples.parquet")
+    run_study(sf, out, model, workers=2, overwrite=True, record_timing=False, progress=False)
+    assert (out / "samples.parquet").read_bytes() == (full / "samples.parquet").read_bytes()
+    assert sorted(p.name for p in (out / "parts").glob("*.parquet")) == ["part-00000.parquet"]
+    for b in (out / "braking").glob("*.json"):
+        assert json.loads(b.read_text())["activations"]["vasti"] < 0.5

@@ -19,13 +19,14 @@ from footwell.physics.vehicle_pulse import KMH, Pulse, analytic_pulse
 from footwell.simulation import NQ, Scenario, SimulationResult, SolverOptions, lce_at_see_slack, simulate
 
 #: the default crash integrator: variable-order BDF/NDF with the analytic Jacobian
-#: (numerics/integrators.bdf), also before the impact, restarted at the impact. The velocities'
-#: absolute tolerance, 1e-5 m/s (rad/s), is 1 % of the friction law's smoothing speed: with the
-#: positions' 1e-7, the error test was held by one velocity crossing zero (the hip's vertical
-#: velocity in NM, the knee's in MN took 90-98 % of the error norm), which no peak needs.
-#: benchmarks/tolerance_scan.py and docs/performance.md: no peak moves by 1e-3 under 100x
-#: tighter tolerances (rtol 3e-5 moved NM's F_RF by 1.4e-3)
-CRASH_SOLVER = SolverOptions(method="bdf", pre_impact_method="bdf", rtol=1e-5, atol=1e-7, atol_velocity=1e-5, max_step_s=1e-3,
+#: (numerics/integrators.bdf), also before the impact, restarted at the impact. rtol 3e-6, with
+#: atol rtol/100 on positions, angles and CE lengths and rtol on the velocities (m/s, rad/s;
+#: looser, since the error test was otherwise held by one velocity crossing zero, which no peak
+#: needs). benchmarks/tolerance_scan.py --wide: at 3e-6 no peak of 15 neighbouring cases moves
+#: by 1e-3 under 100x tighter tolerances; at 1e-5 (the setting until session 19) five of them
+#: did, and two restraint-option cases of tests/integration/test_restraints_convergence.py did
+#: once the braking state moved in its last digits (docs/performance.md, sixth round)
+CRASH_SOLVER = SolverOptions(method="bdf", pre_impact_method="bdf", rtol=3e-6, atol=3e-8, atol_velocity=3e-6, max_step_s=1e-3,
                              output_interval_s=1e-4)
 
 PEAK_SERIES = ("F_RF_N", "F_AT_N", "F_AJ_N", "F_AJC_N")

@@ -698,6 +698,18 @@ def plan_study(sf: StudyFile, model, run_path: Path, resume: bool, known_braking
     return StudyPlan(base, samples, todo, done_ids, problems, parents, inputs, key_of, records, needed)
 
 
+def _forget_earlier_run(run_path: Path) -> None:
+    """An overwritten study starts afresh: remove an earlier run's row parts, merged table and
+    braking records. Kept, they were read back as this run's (samples.parquet keeps the first
+    row of each sample and crash, and braking records are reused by key, which does not see the
+    code or the solver), so --overwrite used to return the earlier run's results. Only --resume
+    continues an earlier run."""
+    for p in list((run_path / "parts").glob("part-*.parquet")) + list((run_path / "braking").glob("*.json")):
+        p.unlink()
+    if (run_path / "samples.parquet").exists():
+        (run_path / "samples.parquet").unlink()
+
+
 def run_study(sf: StudyFile, out_dir, model=None, *, workers: int | None = None, scheduler: str | None = None, client=None,
               resume: bool = False, overwrite: bool = False, record_timing: bool = True, progress: bool = True,
               known_braking: dict | None = None, figures: bool = True, chunk_rows: int = 200, chunk_seconds: float = 10.0,
@@ -718,6 +730,8 @@ def run_study(sf: StudyFile, out_dir, model=None, *, workers: int | None = None,
         client, cluster = connect(scheduler, workers)
     try:
         run = RunDirectory.reopen(out) if resume else RunDirectory(out, overwrite)
+        if not resume:
+            _forget_earlier_run(run.path)
         (run.path / "braking").mkdir(exist_ok=True)
         plan = plan_study(sf, model, run.path, resume, known_braking, record_timing)
         n_workers = len(client.scheduler_info().get("workers", {})) or None
