@@ -113,7 +113,9 @@ def test_solver_method_applies_to_both_phases_unless_pre_impact_method_is_given(
     sc, _ = build(model, load_scenario(write(tmp_path, base + '[solver]\nmethod = "bs32"\npre_impact_method = "ros34pw2"\n', "t.toml")))
     assert (sc.solver.method, sc.solver.pre_impact_method) == ("bs32", "ros34pw2")
     sc, _ = build(model, load_scenario(write(tmp_path, base, "u.toml")))
-    assert (sc.solver.method, sc.solver.pre_impact_method, sc.solver.rtol) == ("bdf", "bdf", 1e-5)
+    from footwell.experiments.crash import CRASH_SOLVER
+
+    assert (sc.solver.method, sc.solver.pre_impact_method, sc.solver.rtol) == ("bdf", "bdf", CRASH_SOLVER.rtol)
     with pytest.raises(FootwellInputError, match="pre_impact_method"):
         load_scenario(write(tmp_path, base + '[solver]\npre_impact_method = "euler"\n', "v.toml"))
 

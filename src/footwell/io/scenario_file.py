@@ -154,9 +154,9 @@ SCENARIO_SPEC = Spec(
                 "method": Text(METHODS, default="bdf"),
                 # before the impact; absent ("" inside footwell): the same as method
                 "pre_impact_method": Text(METHODS, default=""),
-                "rtol": Num("1", 1e-13, 1e-2, default=1e-5),
-                "atol": Num("1", 1e-15, 1e-2, default=1e-7),
-                "atol_velocity": Num("m/s", 1e-15, 1e-2, default=1e-5),
+                "rtol": Num("1", 1e-13, 1e-2, default=3e-6),
+                "atol": Num("1", 1e-15, 1e-2, default=3e-8),
+                "atol_velocity": Num("m/s", 1e-15, 1e-2, default=3e-6),
                 "max_step_s": Num("s", 1e-7, 1.0, default=1e-3),
                 "output_interval_s": Num("s", 1e-6, 0.1, default=1e-4),
             },
