@@ -173,7 +173,7 @@ def test_bdf_in_pieces_is_bit_identical_to_one_run(model):
     x_one, c_one = np.zeros((401, 24)), np.zeros(4)
     one = integ.bdf(*args, x_one, c_one, np.zeros((0, 3)))
     x_pcs, c_pcs = np.zeros((401, 24)), np.zeros(4)
-    state = integ.new_bdf_state(24)
+    state = integ.new_bdf_state(24, opts.rtol)
     pauses, stop = 0, 0
     while True:
         stop += 37
@@ -227,7 +227,7 @@ def test_bdf_newton_tolerance(model):
     for bad in (0.0, -1.0, math.nan, math.inf):
         with pytest.raises(ValueError, match="newton_tol must be a positive number"):
             integ.bdf_newton_tol(1e-6, bad)
-    assert integ.new_bdf_state(24).scal[integ._BS_NEWTON_TOL] == 0.0  # the kernel's own rule
+    assert integ.new_bdf_state(24, 3e-6).scal[integ._BS_NEWTON_TOL] == integ.bdf_newton_tol(3e-6)  # scipy's rule
     assert integ.new_bdf_state(24, 3e-6, 0.3).scal[integ._BS_NEWTON_TOL] == 0.3
     assert BRAKING_SOLVER.newton_tol == 0.3 and SolverOptions().newton_tol is None
 

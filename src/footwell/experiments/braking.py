@@ -55,10 +55,11 @@ class BrakingTargets:
 
 
 #: integrator settings of the braking simulations: variable-order BDF/NDF with the analytic
-#: Jacobian (numerics/integrators.bdf). Kept tighter than the crash's: the optimiser
+#: Jacobian (numerics/integrators.bdf). rtol 3e-6, as tight as the crash's: the optimiser
 #: differentiates these runs by finite differences, and the crash peaks depend on the end state
-#: (benchmarks/tolerance_scan.py: with 3e-6 here and 3e-5 in the crash no peak moves by 1e-3
-#: under 100x tighter tolerances; with 1e-5 here, 9.6e-4). The Newton iteration stops at 0.3
+#: (benchmarks/tolerance_scan.py, with the crash then at 1e-5: braking at 1e-5 moved a peak by
+#: 9.6e-4 under 100x tighter tolerances; at 3e-6 the braking state's share of a peak's change was
+#: 1.3e-5). The Newton iteration stops at 0.3
 #: of the error weights, CVODE's order (nlscoef 0.1 of its local error test) rather than
 #: scipy's sqrt(rtol) = 1.7e-3: a quarter fewer evaluations, and the crash peaks still move by
 #: less than 1e-3 under 100x tighter tolerances (docs/performance.md, sixth round)

@@ -208,14 +208,13 @@ def reproduce(model, out_dir, route: str = "gradient", seed: int = 2004, quick: 
         summary.setdefault("files", {})[f"timeseries_{name}.csv"] = timeseries_file_entry(res)
     summary["findings"] = findings(summary)
     imp = scenarios["MN"].impact_time_s
-    pp = {k: v.get("peak_F_RF_N") for k, v in PAPER["scenarios"].items()}
     progress("figures")
     # Figs. 6-8 in a second process (only their series pickled), Figs. 9-10 here meanwhile
     series = {n: SeriesOnly(r, ("F_RF_N", "F_AT_N", "F_AJ_N", "F_AJC_N")) for n, r in results.items()}
-    paper_peak = {key: {k: v.get(key) for k, v in PAPER["scenarios"].items()} for key in ("peak_F_AT_N", "peak_F_AJ_N")}
+    paper_peak = {key: {k: v.get(key) for k, v in PAPER["scenarios"].items()} for key in ("peak_F_RF_N", "peak_F_AT_N", "peak_F_AJ_N")}
     draw_in_two_processes(
         [(time_history_figure, (series, "F_RF_N", "external rearfoot force F_RF (N)", "Fig. 6: rearfoot force",
-                                run.file("fig6_rearfoot_force.png"), imp, pp), {}),
+                                run.file("fig6_rearfoot_force.png"), imp, paper_peak["peak_F_RF_N"]), {}),
          (time_history_figure, (series, "F_AT_N", "Achilles tendon force F_AT (N)", "Fig. 7: Achilles tendon force",
                                 run.file("fig7_achilles_force.png"), imp, paper_peak["peak_F_AT_N"]), {}),
          (time_history_figure, (series, "F_AJ_N", "ankle joint force (N)",

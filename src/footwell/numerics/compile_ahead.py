@@ -69,7 +69,7 @@ def _bdf_signature(model, sc, x0, inp):
     t_out = np.zeros(2)
     args = integrator_arguments(model.arrays, inp, opts, opts.atol_vector(), x0, 0.0, 0.1, t_out, np.zeros((2, x0.size)))
     mt, it = types_of(model.arrays, inp)
-    state = integ.new_bdf_state(x0.size)
+    state = integ.new_bdf_state(x0.size, opts.rtol)
     tail = (np.zeros(4), np.zeros((0, 3)), state, 2, evaluate_pointer(mt, it), jacobian_pointer(mt, it))
     return tuple(numba.typeof(a) for a in args + tail)
 

@@ -836,15 +836,15 @@ def bdf_newton_tol(rtol, newton_tol=None):
     return max(10.0 * 2.2e-16 / rtol, float(newton_tol))
 
 
-def new_bdf_state(n, rtol=None, newton_tol=None):
+def new_bdf_state(n, rtol, newton_tol=None):
     """A fresh :data:`BDFState` for a state of size n (not started), for an integration at
-    ``rtol`` with the Newton tolerance :func:`bdf_newton_tol` (rtol, newton_tol) (with rtol
-    None, the kernel applies scipy's rule to the rtol it is given). Made in Python, once per
+    ``rtol`` with the Newton tolerance :func:`bdf_newton_tol` (rtol, newton_tol), which the
+    kernel reads from it. Made in Python, once per
     integration: compiling it cost a cold start about 1 s (benchmarks/compile_profile.py), and
     its arrays have the very types the compiled constructors give them."""
     k = BDF_MAX_ORDER + 1
     scal = np.zeros(16)
-    scal[_BS_NEWTON_TOL] = 0.0 if rtol is None else bdf_newton_tol(rtol, newton_tol)
+    scal[_BS_NEWTON_TOL] = bdf_newton_tol(rtol, newton_tol)
     return BDFState(scal, np.zeros((BDF_MAX_ORDER + 3, n)), np.empty((n, n)), np.empty((n - NQ, n - NQ)),
                     np.zeros(n - NQ, dtype=np.int64), np.empty(n), new_workspace.py_func(), new_jacobian_workspace.py_func(),
                     np.empty((k, k)), np.empty((k, k)), np.empty((k, k)), np.empty(k), np.empty((9, n)), np.empty(n - NQ),
@@ -883,7 +883,7 @@ def bdf_resume_kernel(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_s
 
     The Newton iteration stops when the estimated error of its iterate, rate / (1 - rate) times
     the last correction's norm, is below newton_tol (scipy's test), the tolerance S was made
-    with (:func:`new_bdf_state`, :func:`bdf_newton_tol`; scipy's rule if none). After the first iteration,
+    with (:func:`new_bdf_state`, :func:`bdf_newton_tol`). After the first iteration,
     whose own rate is not known yet, the rate last measured with the same factorised W stands in
     for it, as CVODE's crate does (Hindmarsh et al. 2005, ACM TOMS 31:363); a new factorisation
     forgets it. That saves a second evaluation in steps whose first correction is already small.
@@ -903,7 +903,7 @@ def bdf_resume_kernel(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_s
     f, ypred, ynew, psi, dcor = v[_BV_F], v[_BV_YPRED], v[_BV_YNEW], v[_BV_PSI], v[_BV_DCOR]
     dy, scale, ytmp, ftmp = v[_BV_DY], v[_BV_SCALE], v[_BV_YTMP], v[_BV_FTMP]
     D, J, W, piv, y, sc = S.D, S.J, S.W, S.piv, S.y, S.scal
-    newton_tol = sc[_BS_NEWTON_TOL] if sc[_BS_NEWTON_TOL] > 0.0 else max(10.0 * 2.2e-16 / rtol, min(0.03, math.sqrt(rtol)))
+    newton_tol = sc[_BS_NEWTON_TOL]
     err = 0.0
     if sc[_BS_STARTED] == 0.0:
         for i in range(n):
