@@ -5,7 +5,9 @@ from docs/reproduction.md), runs the 4 s braking at each braking rtol and at 100
 the three crashes at each crash rtol (atol = rtol / 100, and rtol for the velocities as in
 CRASH_SOLVER) and at 100x tighter, all with one
 integration method, and prints the largest relative change of a crash peak and the evaluations.
-``--wide``: 15 neighbouring cases instead (WIDE_CASES), and the spread of their largest changes.
+``--wide``: 15 neighbouring cases instead (WIDE_CASES), and the spread of their largest changes;
+``--further``: 24 more (FURTHER_CASES, other angles and activation sets, hip and gastrocnemius
+activations among them), first run in session 20.
 The reproduction's convergence bound is 1e-3 (issue 12; the tests' bound is 1 %).
 """
 
@@ -37,6 +39,23 @@ WIDE_CASES = tuple(
                              {"vasti": 0.31, "soleus": 0.16, "hamstrings": 0.02}))
 )
 
+#: --further: 24 cases apart from the others, four toepan angles by six activation sets (session 20)
+FURTHER_CASES = tuple(
+    (f"toepan {ang:g} deg, set {k}", {"vehicle.toepan.angle_deg": ang}, act)
+    for ang in (40.0, 44.0, 46.0, 50.0)
+    for k, act in enumerate(({"vasti": 0.27, "soleus": 0.19}, {"vasti": 0.30, "soleus": 0.175},
+                             {"vasti": 0.25, "soleus": 0.20, "hamstrings": 0.03}, {"vasti": 0.29, "soleus": 0.18, "glutei": 0.02},
+                             {"vasti": 0.28, "soleus": 0.17, "gastrocnemius": 0.03}, {"vasti": 0.32, "soleus": 0.15}))
+)
+
+
+def _atol(solver, rtol):
+    """rtol / 100, or the solver's own atol at its own rtol: 3e-6 / 100 is 3.0000000000000004e-08,
+    one unit in the last place from the defaults' 3e-8, and that alone moves the sensitive peaks'
+    changes by a factor of up to 3 (docs/performance.md, seventh round). Until session 20 the
+    scan used rtol / 100 throughout."""
+    return solver.atol if rtol == solver.rtol else rtol / 100
+
 
 def peaks(model, scenario):
     r = simulate(model, scenario)
@@ -48,18 +67,23 @@ def main(argv=None):
     ap.add_argument("--method", default=CRASH_SOLVER.method)
     ap.add_argument("--crash-rtol", type=float, nargs="*", default=[CRASH_SOLVER.rtol])
     ap.add_argument("--braking-rtol", type=float, nargs="*", default=[BRAKING_SOLVER.rtol])
+    ap.add_argument("--braking-atol-velocity", type=float, nargs="*", default=[BRAKING_SOLVER.atol_velocity],
+                    help="the braking's absolute tolerance on the velocities (m/s, rad/s; default BRAKING_SOLVER's); "
+                         "0: none of its own (atol, as before session 20)")
     ap.add_argument("--wide", action="store_true", help="the 15 cases of WIDE_CASES instead of the three of CASES")
+    ap.add_argument("--further", action="store_true", help="the 24 cases of FURTHER_CASES instead")
     args = ap.parse_args(argv)
     worst_of_case = []
-    for label, overrides, act in (WIDE_CASES if args.wide else CASES):
+    for label, overrides, act in (FURTHER_CASES if args.further else WIDE_CASES if args.wide else CASES):
         model = load_model(overrides=overrides)
         a = np.array([act.get(n, 0.0) for n in MUSCLE_NAMES])
-        for brtol in args.braking_rtol:
-            bs = replace(BRAKING_SOLVER, method=args.method, pre_impact_method=args.method, rtol=brtol, atol=brtol / 100)
+        for brtol, bav in ((r, v) for r in args.braking_rtol for v in args.braking_atol_velocity):
+            bs = replace(BRAKING_SOLVER, method=args.method, pre_impact_method=args.method, rtol=brtol, atol=_atol(BRAKING_SOLVER, brtol),
+                         atol_velocity=bav or None)
             end = simulate_braking(model, a, design_state(model), BrakingTargets(), bs).end_state
             end_tight = simulate_braking(model, a, design_state(model), BrakingTargets(), bs.tightened(100)).end_state
             for rtol in args.crash_rtol:
-                solver = replace(CRASH_SOLVER, method=args.method, pre_impact_method=args.method, rtol=rtol, atol=rtol / 100,
+                solver = replace(CRASH_SOLVER, method=args.method, pre_impact_method=args.method, rtol=rtol, atol=_atol(CRASH_SOLVER, rtol),
                                  atol_velocity=None if CRASH_SOLVER.atol_velocity is None else rtol)
                 sc = crash_scenarios(model, end, act, solver=solver)
                 sc_tight = crash_scenarios(model, end_tight, act, solver=solver.tightened(100))
@@ -69,7 +93,7 @@ def main(argv=None):
                     nfev += nf
                     worst = max(worst, float(np.max(np.abs(p - q) / np.maximum(np.abs(q), 1.0))))
                 worst_of_case.append(worst)
-                print(f"{label:14s} {args.method}: braking rtol {brtol:g}, crash rtol {rtol:g}: largest peak change against 100x tighter "
+                print(f"{label:26s} {args.method}: braking rtol {brtol:g} (velocities' atol {bs.atol_velocity}), crash rtol {rtol:g}: largest peak change against 100x tighter "
                       f"{worst:.1e}; crash evaluations {nfev}", flush=True)
     w = np.array(worst_of_case)
     print(f"{w.size} runs: largest change median {np.median(w):.1e}, largest {w.max():.1e}, above 1e-3 in {(w > 1e-3).sum()}")
