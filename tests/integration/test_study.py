@@ -114,6 +114,7 @@ def test_an_interrupted_study_resumes_without_recomputing(study_file, two_worker
     write_part(part, rows, table_schema(sf), 0)
     for b in (full / "braking").glob("*.json"):
         shutil.copy(b, part / "braking" / b.name)
+    shutil.copy(full / "study_run.json", part / "study_run.json")  # written when the run started
     (part / "RUN_INCOMPLETE").write_text("interrupted\n")
     res = run_study(sf, part, model, workers=2, resume=True, record_timing=False, progress=False)
     assert "(5 from an earlier run)" in res.message
@@ -200,3 +201,68 @@ def test_overwrite_forgets_the_earlier_run(study_file, two_workers, tmp_path, mo
     assert sorted(p.name for p in (out / "parts").glob("*.parquet")) == ["part-00000.parquet"]
     for b in (out / "braking").glob("*.json"):
         assert json.loads(b.read_text())["activations"]["vasti"] < 0.5
+
+
+def _interrupted_copy(full: Path, dest: Path, manifest: dict | None) -> Path:
+    """An interrupted run's folder: the first part of the full run's rows, its braking records
+    and (unless None) the given manifest."""
+    from footwell.experiments.study import write_part
+
+    (dest / "braking").mkdir(parents=True)
+    table = pq.read_table(full / "samples.parquet")
+    write_part(dest, [r for r in table.to_pylist() if r["sample_id"] < 3], table.schema, 0)
+    for b in (full / "braking").glob("*.json"):
+        shutil.copy(b, dest / "braking" / b.name)
+    if manifest is not None:
+        (dest / "study_run.json").write_text(json.dumps(manifest))
+    (dest / "RUN_INCOMPLETE").write_text("interrupted\n")
+    return dest
+
+
+def test_the_run_manifest_says_what_made_the_run(two_workers, study_file, model):
+    from footwell import __version__
+    from footwell.io.output import package_sha256
+
+    full, _ = two_workers
+    m = json.loads((full / "study_run.json").read_text())
+    assert m["footwell_version"] == __version__ and m["footwell_sha256"] == package_sha256() and len(m["footwell_sha256"]) == 64
+    assert m["study_sha256"] == load_study(study_file, model).sha256
+    assert m["model_sha256"] == model.provenance()["sha256"] and m["model_overrides"] == {}
+
+
+@pytest.mark.parametrize("field, value, said", [
+    ("study_sha256", "0" * 64, "different study file (SHA-256)"),
+    ("footwell_sha256", "f" * 64, "different footwell code (SHA-256 of its sources)"),
+    ("footwell_version", "0.0.1", "different footwell version"),
+    ("model_overrides", {"muscles.vasti.fmax_N": 1.0}, "different model overrides"),
+])
+def test_resuming_a_run_made_by_something_else_is_a_clear_error(two_workers, study_file, tmp_path, capsys, field, value, said):
+    """Before session 20 a resume read back rows and braking optima whatever had made them, so an
+    edited study file or a new footwell mixed two runs' results in one table silently."""
+    full, _ = two_workers
+    manifest = json.loads((full / "study_run.json").read_text())
+    manifest[field] = value
+    out = _interrupted_copy(full, tmp_path / "run", manifest)
+    before = sorted(p.name for p in out.rglob("*"))
+    code = main(["study", str(study_file), "--out", str(out), "--resume", "--quiet", "--workers", "1"])
+    err = capsys.readouterr().err
+    assert code == 2 and "cannot resume" in err and said in err and "--overwrite" in err, err
+    assert len(err.strip().splitlines()) == 1  # one line, no traceback
+    assert sorted(p.name for p in out.rglob("*")) == before  # nothing touched
+    assert not (out / "samples.parquet").exists()
+
+
+def test_resuming_results_without_a_manifest_is_a_clear_error(two_workers, study_file, tmp_path, capsys):
+    full, _ = two_workers
+    out = _interrupted_copy(full, tmp_path / "old", None)
+    code = main(["study", str(study_file), "--out", str(out), "--resume", "--quiet", "--workers", "1"])
+    err = capsys.readouterr().err
+    assert code == 2 and "no study_run.json" in err and "--overwrite" in err
+
+
+def test_resume_of_an_empty_folder_starts_afresh(study_file, tmp_path, model):
+    from footwell.experiments.study import check_resumable, run_manifest
+
+    sf = load_study(study_file, model)
+    (tmp_path / "empty").mkdir()
+    check_resumable(tmp_path / "empty", run_manifest(sf, model))  # no rows, no manifest: nothing to mix

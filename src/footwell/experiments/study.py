@@ -698,6 +698,59 @@ def plan_study(sf: StudyFile, model, run_path: Path, resume: bool, known_braking
     return StudyPlan(base, samples, todo, done_ids, problems, parents, inputs, key_of, records, needed)
 
 
+#: DIR/study_run.json: what made a study's run directory, checked before it is resumed
+RUN_MANIFEST = "study_run.json"
+
+
+def run_manifest(sf: StudyFile, model) -> dict:
+    """What a study run's results depend on besides its samples: the study file, the model's
+    files and overrides, and footwell's code (version and the SHA-256 of its sources, which
+    cover the solver settings and the engine). A resumed run must match it."""
+    from footwell.io.output import package_sha256
+
+    prov = model.provenance()
+    return {"footwell_version": __version__, "footwell_sha256": package_sha256(), "study_sha256": sf.sha256,
+            "model_sha256": prov["sha256"], "model_overrides": prov["overrides"]}
+
+
+_MANIFEST_WHAT = {"footwell_version": "footwell version", "footwell_sha256": "footwell code (SHA-256 of its sources)",
+                  "study_sha256": "study file (SHA-256)", "model_sha256": "model parameter files (SHA-256)",
+                  "model_overrides": "model overrides"}
+
+
+def check_resumable(out: Path, manifest: dict) -> None:
+    """Raise FootwellOutputError unless the run in ``out`` was made by what ``manifest``
+    describes (run_manifest): resuming it otherwise would mix the rows and braking optima of two
+    study files, models or footwell versions in one table. A directory with no finished rows and
+    no manifest starts afresh."""
+    from footwell.errors import FootwellOutputError
+
+    path = out / RUN_MANIFEST
+    started = any((out / "parts").glob("part-*.parquet")) or any((out / "braking").glob("*.json")) or (out / "samples.parquet").exists()
+    if not path.exists():
+        if started:
+            raise FootwellOutputError(
+                f"{out}: cannot resume this run: it has results but no {RUN_MANIFEST} (made before footwell recorded "
+                f"what made a run, or not by a study), so nothing shows that this study file, model and footwell made them. "
+                f"Run it again with --overwrite, or into a new --out directory.")
+        return
+    try:
+        old = json.loads(path.read_text())
+    except (OSError, ValueError) as e:
+        raise FootwellOutputError(f"{path}: cannot resume: the run's manifest is unreadable ({e}); run again with --overwrite") from None
+    diff = [k for k in _MANIFEST_WHAT if old.get(k) != manifest.get(k)]
+    if diff:
+        what = "; ".join(f"{_MANIFEST_WHAT[k]}: {_short(old.get(k))} then, {_short(manifest.get(k))} now" for k in diff)
+        raise FootwellOutputError(
+            f"{out}: cannot resume: this run was made by a different {', '.join(_MANIFEST_WHAT[k] for k in diff)} ({what}). "
+            f"Resuming would mix the results of both in one table. Run it again with --overwrite, or into a new --out directory.")
+
+
+def _short(v) -> str:
+    s = json.dumps(v, sort_keys=True) if not isinstance(v, str) else v
+    return s if len(s) <= 16 else s[:12] + "..."
+
+
 def _forget_earlier_run(run_path: Path) -> None:
     """An overwritten study starts afresh: remove an earlier run's row parts, merged table and
     braking records. Kept, they were read back as this run's (samples.parquet keeps the first
@@ -724,6 +777,9 @@ def run_study(sf: StudyFile, out_dir, model=None, *, workers: int | None = None,
     model = load_model() if model is None else model
     out = Path(out_dir)
     check_output_directory(out, overwrite or resume)  # before any work, and before connecting
+    manifest = run_manifest(sf, model)
+    if resume:
+        check_resumable(out, manifest)
     own_client = client is None
     cluster = None
     if own_client:
@@ -732,6 +788,7 @@ def run_study(sf: StudyFile, out_dir, model=None, *, workers: int | None = None,
         run = RunDirectory.reopen(out) if resume else RunDirectory(out, overwrite)
         if not resume:
             _forget_earlier_run(run.path)
+        write_json(run.path / RUN_MANIFEST, manifest)
         (run.path / "braking").mkdir(exist_ok=True)
         plan = plan_study(sf, model, run.path, resume, known_braking, record_timing)
         n_workers = len(client.scheduler_info().get("workers", {})) or None

@@ -48,6 +48,22 @@ def atomic_write(path: Path | str, write: Callable[[Path], None]) -> Path:
     return path
 
 
+def package_sha256() -> str:
+    """SHA-256 of footwell's own code and data: every .py and .toml file of the installed
+    package, by relative path and content. Two runs with the same value ran the same model,
+    solver settings and study engine (a version number alone does not change with the code)."""
+    import hashlib
+
+    root = Path(__file__).resolve().parents[1]
+    h = hashlib.sha256()
+    for f in sorted(list(root.rglob("*.py")) + list(root.rglob("*.toml"))):
+        if "__pycache__" in f.parts:
+            continue
+        h.update(f.relative_to(root).as_posix().encode() + b"\0")
+        h.update(f.read_bytes() + b"\0")
+    return h.hexdigest()
+
+
 def ensure_writable_directory(path: Path | str, option: str = "--out") -> Path:
     """Create ``path`` (and its parents) if needed and prove that a file can be written in it,
     before any work is done. Raises :class:`FootwellOutputError` with one line naming the
