@@ -1,0 +1,65 @@
+"""The reproduction report's and the README's figures are the shipped run's: the tables of
+docs/reproduction.md and the README's activations against docs/figures/reproduction/summary.json
+(the output of `footwell reproduce --route both --sweep --out docs/figures/reproduction`).
+Until session 20 these were synced by hand and nothing checked them; a re-run that moved a
+figure and a doc left behind would now fail here."""
+
+import json
+import re
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+SUMMARY = json.loads((ROOT / "docs/figures/reproduction/summary.json").read_text())
+REPORT = (ROOT / "docs/reproduction.md").read_text(encoding="utf-8")
+README = (ROOT / "README.md").read_text(encoding="utf-8")
+
+#: the peak table's row labels: (crash, series)
+PEAK_ROWS = {
+    "NM F_RF rearfoot": ("NM", "F_RF"), "MN F_RF rearfoot": ("MN", "F_RF"), "MX F_RF rearfoot": ("MX", "F_RF"),
+    "MN F_AT Achilles": ("MN", "F_AT"), "MX F_AT Achilles": ("MX", "F_AT"),
+    "NM F_AJ ankle (hinge force)": ("NM", "F_AJ"), "MN F_AJ ankle (hinge force)": ("MN", "F_AJ"),
+    "MX F_AJ ankle (hinge force)": ("MX", "F_AJ"),
+    "MN F_AJC bone-on-bone": ("MN", "F_AJC"), "MX F_AJC bone-on-bone": ("MX", "F_AJC"),
+}
+
+
+def table_rows(text: str, first_cell: str) -> list[list[str]]:
+    """The cells of every markdown table row whose first cell is ``first_cell``."""
+    rows = []
+    for line in text.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if line.startswith("|") and cells[0] == first_cell:
+            rows.append(cells)
+    return rows
+
+
+@pytest.mark.parametrize("label", PEAK_ROWS)
+def test_the_peak_table_is_the_shipped_run(label):
+    crash, series = PEAK_ROWS[label]
+    rows = table_rows(REPORT, label)
+    assert len(rows) == 1, f"docs/reproduction.md has {len(rows)} rows {label!r}"
+    ours, paper, ratio = rows[0][1], rows[0][2], rows[0][3]
+    peak = SUMMARY["scenarios"][crash][f"peak_{series}_N"]
+    paper_series = "F_AJ" if series == "F_AJC" else series  # the paper has no bone-on-bone force
+    paper_peak = SUMMARY["paper"]["scenarios"][crash][f"peak_{paper_series}_N"]
+    assert int(ours) == round(peak), f"{label}: the report says {ours} N, the shipped run {peak:.1f} N"
+    assert float(paper.split()[0]) == paper_peak
+    assert float(ratio) == pytest.approx(round(peak / paper_peak, 2), abs=1e-9)
+
+
+@pytest.mark.parametrize("muscle", ["glutei", "hamstrings", "rectus_femoris", "vasti", "gastrocnemius", "soleus"])
+def test_the_activation_table_is_the_shipped_optimum(muscle):
+    rows = table_rows(REPORT, muscle.replace("_", " "))
+    assert rows, f"docs/reproduction.md has no activation row for {muscle}"
+    shown = float(rows[0][1].strip("*").rstrip(" %").strip("*"))
+    assert shown == round(100 * SUMMARY["braking"]["activations"][muscle], 1)
+
+
+def test_the_sum_of_activations_and_the_readme_agree_with_the_shipped_optimum():
+    act = SUMMARY["braking"]["activations"]
+    assert float(table_rows(REPORT, "sum of activations")[0][1]) == round(sum(act.values()), 3)
+    m = re.search(r"vasti (\d+\.\d) %,\s+soleus\s+(\d+\.\d) %", README)
+    assert m, "the README no longer quotes the optimum's activations in the expected form"
+    assert (float(m.group(1)), float(m.group(2))) == (round(100 * act["vasti"], 1), round(100 * act["soleus"], 1))
