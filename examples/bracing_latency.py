@@ -77,7 +77,7 @@ def run(out: Path, workers: int | None) -> None:
           "|---|---:|---:|---:|---:|---:|---|"]
     for _, r in full.iterrows():
         lat = "" if np.isnan(r["latency_ms"]) else f"{r['latency_ms']:.0f}"
-        fr = ", ".join(f"{r[f'fraction_{f}']:.2f}" for f, _ in FORCES)
+        fr = ", ".join(f"{round(r[f'fraction_{f}'], 2) + 0.0:.2f}" for f, _ in FORCES)  # + 0.0: no "-0.00"
         md.append(f"| {r['law']} | {lat} | " + " | ".join(f"{r[f'peak_{f}_N']:.0f}" for f, _ in FORCES) + f" | {fr} |")
     write_text(out / "bracing.md", "\n".join(md) + "\n")
     print("\n".join(md))

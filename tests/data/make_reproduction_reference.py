@@ -10,10 +10,19 @@ crash rtol (3e-6 instead of 1e-5) changed: every crash peak moved by at most 2.5
 
     python tests/data/make_reproduction_reference.py
 
+Captured a fourth time at session 20 with no change to the code, on a new host: there the same
+commit moved MN's F_RF by 6.4e-5 relative. The braking optimum differed from the stored one in
+the 16th digit, and the 4 s braking simulation and the crash amplify such last-bit differences
+(another CPU's exp and log, other library builds) to about 1e-4. So the reference now also
+records the environment it was made in (``environment``).
+
 tests/integration/test_options_off.py checks that the reproduction still gives these numbers with
-every option off. Rerun this only when a change is meant to move the paper's reproduction, and say
-so in the commit.
+every option off: to 1e-9 in the environment they were made in, to the tolerance convergence
+bound of 1e-3 elsewhere. Rerun this only when a change is meant to move the paper's reproduction
+(or to capture a new environment, with no change to the code), and say so in the commit.
 """
+
+import platform
 
 import json
 import subprocess
@@ -36,11 +45,34 @@ def reference(summary: dict) -> dict:
     return out
 
 
+def environment() -> dict:
+    """What, besides the code, the reproduction's last digits depend on: the numerical
+    libraries' versions and the CPU numba compiles for."""
+    import llvmlite
+    import llvmlite.binding as llvm
+    import numba
+    import numpy
+    import scipy
+
+    return {"python": platform.python_version(), "numpy": numpy.__version__, "scipy": scipy.__version__,
+            "numba": numba.__version__, "llvmlite": llvmlite.__version__, "cpu": llvm.get_host_cpu_name(),
+            "cpu_features": llvm.get_host_cpu_features().flatten()}
+
+
+def same_environment() -> bool:
+    """Whether this process runs in the environment tests/data/reproduction_reference.json was
+    made in (environment()): there the reproduction repeats to the last bit; elsewhere only to
+    the tolerance convergence bound (module docstring)."""
+    ref = json.loads(Path(__file__).with_name("reproduction_reference.json").read_text())
+    return ref.get("environment") == environment()
+
+
 def main() -> None:
     with tempfile.TemporaryDirectory() as d:
         summary = reproduce(load_model(), Path(d) / "out", progress=lambda s: None)
     commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True).stdout.strip()
-    data = {"produced_by": "python tests/data/make_reproduction_reference.py", "commit": commit, **reference(summary)}
+    data = {"produced_by": "python tests/data/make_reproduction_reference.py", "commit": commit, "environment": environment(),
+            **reference(summary)}
     path = Path(__file__).with_name("reproduction_reference.json")
     path.write_text(json.dumps(data, indent=1) + "\n")
     print(f"wrote {path}", file=sys.stderr)

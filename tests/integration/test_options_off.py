@@ -2,8 +2,12 @@
 gave before those options existed (tests/data/reproduction_reference.json, written by
 tests/data/make_reproduction_reference.py at the commit it names).
 
-The bound is 1e-9 relative: far below any printed digit, and above the last-bit differences a
-different CPU or compiler could make in the summation order."""
+The bound is 1e-9 relative in the environment the reference was made in (its ``environment``:
+library versions and the CPU numba compiles for): far below any printed digit. Elsewhere it is
+1e-3, the tolerance convergence bound: the 4 s braking simulation and the crash amplify the
+last-bit differences another CPU's exp and log or another library build make to about 1e-4
+(6.4e-5 in MN's F_RF on session 20's host, with the code unchanged). In any environment
+tests/integration/test_derivative_reference.py holds the model itself to 1e-10."""
 
 import json
 from pathlib import Path
@@ -12,9 +16,12 @@ import pytest
 
 from footwell.experiments.reproduce import reproduce
 
-from tests.data.make_reproduction_reference import reference
+from tests.data.make_reproduction_reference import reference, same_environment
 
 REF = json.loads((Path(__file__).parents[1] / "data" / "reproduction_reference.json").read_text())
+#: bit-level where the reference was made; the convergence bound elsewhere (module docstring)
+SAME_ENVIRONMENT = same_environment()
+REL = 1e-9 if SAME_ENVIRONMENT else 1e-3
 
 
 @pytest.fixture(scope="module")
@@ -26,7 +33,9 @@ def _same(a, b, where):
     if a is None or b is None:
         assert a is None and b is None, where
     else:
-        assert a == pytest.approx(b, rel=1e-9, abs=1e-12), where
+        # elsewhere a peak's time may move by a few output samples on a flat top
+        floor = 1e-12 if SAME_ENVIRONMENT else (5e-4 if "time_of" in where else 1e-6)
+        assert a == pytest.approx(b, rel=REL, abs=floor), where
 
 
 def test_braking_optimum_unchanged(now):

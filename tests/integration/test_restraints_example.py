@@ -1,6 +1,9 @@
 """examples/restraints.py (the worked example of docs/restraints.md) runs, writes its table and
 figures, its "paper" rows are the reproduction's peaks (tests/data/reproduction_reference.json)
-to 1e-9, and the shipped table docs/figures/restraints/restraints.csv is what it writes now."""
+to 1e-8, and the shipped table docs/figures/restraints/restraints.csv is what it writes now, to
+1e-6. Both bounds hold in the environment the reference was made in; elsewhere the
+reproduction repeats only to the tolerance convergence bound of 1e-3 (test_options_off.py), and
+so do these. The shipped table was made in the reference's environment."""
 
 import csv
 import importlib.util
@@ -8,6 +11,8 @@ import json
 from pathlib import Path
 
 import pytest
+
+from tests.data.make_reproduction_reference import same_environment
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -48,7 +53,8 @@ def test_the_paper_rows_are_the_reproduction(example):
             if want is None:
                 assert got == ""
             else:
-                assert float(got) == pytest.approx(want, rel=1e-8), (r["crash"], k)  # the CSV keeps 9 digits
+                rel = 1e-8 if same_environment() else 1e-3  # the CSV keeps 9 digits
+                assert float(got) == pytest.approx(want, rel=rel), (r["crash"], k)
         assert r["pelvis_through_seat_back"] == "True"  # the paper model's late-phase artefact
 
 
@@ -79,4 +85,5 @@ def test_the_shipped_table_is_current(example):
             if v in ("", "True", "False", "success") or k in ("config", "crash", "status"):
                 assert v == b[k], (a["config"], a["crash"], k)
             else:
-                assert float(v) == pytest.approx(float(b[k]), rel=1e-6, abs=1e-9), (a["config"], a["crash"], k)
+                rel, floor = (1e-6, 1e-9) if same_environment() else (1e-3, 5e-4 if k.endswith("_s") else 1e-6)
+                assert float(v) == pytest.approx(float(b[k]), rel=rel, abs=floor), (a["config"], a["crash"], k)
