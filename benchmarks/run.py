@@ -39,6 +39,14 @@ TARGETS = {
     "braking_warm_start_s": ("<=", 0.4),
     "dask_overhead_fraction": ("<=", 0.05),
 }
+#: the MN crash's NumPy baseline (about 17,000 evaluations, the same in every run) in issue 12's
+#: first run (docs/figures/benchmark.json), on the host its targets were set on; since session
+#: 16 the machine is another host (docs/performance.md, seventh round). The report also prints
+#: each timed figure scaled by this over the baseline of the same run: what it would read there.
+ISSUE12_HOST_BASELINE_MS = 13154.07
+#: the timed figures that scale with the host
+SCALED = ("crash_sim_ms", "crash_sim_NM_ms", "crash_sim_MX_ms", "braking_sim_ms", "optimisation_s", "rhs_eval_us",
+          "reproduce_cold_s", "reproduce_warm_s")
 
 
 
@@ -268,6 +276,7 @@ def main(argv=None):
     res["baseline_crash_sim_nfev"] = int(b.nfev)
     res["baseline_max_state_difference"] = float(np.max(np.abs(b.y.T[:, :9] - r.x[:, :9]))) if b.success else None
     res["speedup_crash_vs_baseline"] = res["baseline_crash_sim_ms"] / res["crash_sim_ms"]
+    res["host_scale_to_issue12_host"] = ISSUE12_HOST_BASELINE_MS / res["baseline_crash_sim_ms"]
     res["import_s"] = import_s
     res["python_startup_s"] = python_s
     if not args.skip_cli:
@@ -290,7 +299,8 @@ def main(argv=None):
 
 
 def _report(res: dict, json_file: str | None) -> int:
-    print(f"{'key':28s} {'value':>12s}   target")
+    scale = res.get("host_scale_to_issue12_host")
+    print(f"{'key':28s} {'value':>12s}   target (verdict on the value as measured)" + ("   [scaled to issue 12's host]" if scale else ""))
     for k, v in res.items():
         if isinstance(v, (dict, list)):
             continue
@@ -299,6 +309,8 @@ def _report(res: dict, json_file: str | None) -> int:
         if tgt and v is not None:
             ok = v <= tgt[1] if tgt[0] == "<=" else v >= tgt[1]
             mark = f"{tgt[0]} {tgt[1]}  {'met' if ok else 'MISSED'}"
+        if scale and k in SCALED and isinstance(v, float):
+            mark = f"{mark:22s} [{v * scale:.3f}]"
         print(f"{k:28s} {v:12.3f}   {mark}" if isinstance(v, float) else f"{k:28s} {v!s:>12s}   {mark}")
     if json_file:
         Path(json_file).write_text(json.dumps(res, indent=2) + "\n")
