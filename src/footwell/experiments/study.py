@@ -740,9 +740,9 @@ def check_resumable(out: Path, manifest: dict) -> None:
         raise FootwellOutputError(f"{path}: cannot resume: the run's manifest is unreadable ({e}); run again with --overwrite") from None
     diff = [k for k in _MANIFEST_WHAT if old.get(k) != manifest.get(k)]
     if diff:
-        what = "; ".join(f"{_MANIFEST_WHAT[k]}: {_short(old.get(k))} then, {_short(manifest.get(k))} now" for k in diff)
+        what = "; ".join(f"{_MANIFEST_WHAT[k]} {_short(old.get(k))} then, {_short(manifest.get(k))} now" for k in diff)
         raise FootwellOutputError(
-            f"{out}: cannot resume: this run was made by a different {', '.join(_MANIFEST_WHAT[k] for k in diff)} ({what}). "
+            f"{out}: cannot resume: this run was made with a different {', '.join(_MANIFEST_WHAT[k] for k in diff)} ({what}). "
             f"Resuming would mix the results of both in one table. Run it again with --overwrite, or into a new --out directory.")
 
 
