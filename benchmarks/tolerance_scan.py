@@ -57,9 +57,26 @@ def _atol(solver, rtol):
     return solver.atol if rtol == solver.rtol else rtol / 100
 
 
-def peaks(model, scenario):
+def peaks(model, scenario, with_result: bool = False):
     r = simulate(model, scenario)
-    return np.array([r.peak(k, 0.064, 0.164)[0] for k in PEAK_SERIES]), r.stats["nfev"]
+    p = np.array([r.peak(k, 0.064, 0.164)[0] for k in PEAK_SERIES])
+    return (p, r.stats["nfev"], r) if with_result else (p, r.stats["nfev"])
+
+
+def where_it_moved(name, r, q_res, p, q) -> str:
+    """The peak that moved most, when it peaks, and the right foot's contact there: what a change
+    above the bound hangs on."""
+    j = int(np.argmax(np.abs(p - q) / np.maximum(np.abs(q), 1.0)))
+    k = PEAK_SERIES[j]
+    _, t = q_res.peak(k, 0.064, 0.164)
+    gap = q_res.value_at("heel_gap_r_m", t)
+    g = q_res.series("heel_gap_r_m")
+    after = (q_res.t >= 0.064) & (q_res.t <= t)
+    touch = q_res.t[after][g[after] < 0.0]
+    most = float(np.max(g[after]))
+    return (f"{name} {k} {p[j]:.2f} against {q[j]:.2f} N, peaking at {1e3 * t:.1f} ms; right heel gap there {100 * gap:.1f} cm, "
+            f"up to {100 * most:.1f} cm since the impact, heel in contact since "
+            + (f"{1e3 * touch[0]:.1f} ms" if touch.size else "never") + f"; rearfoot force {q_res.value_at('F_RF_N', t):.0f} N")
 
 
 def main(argv=None):
@@ -87,14 +104,17 @@ def main(argv=None):
                                  atol_velocity=None if CRASH_SOLVER.atol_velocity is None else rtol)
                 sc = crash_scenarios(model, end, act, solver=solver)
                 sc_tight = crash_scenarios(model, end_tight, act, solver=solver.tightened(100))
-                worst, nfev = 0.0, 0
+                worst, nfev, context = 0.0, 0, ""
                 for name in ("NM", "MN", "MX"):
-                    (p, nf), (q, _) = peaks(model, sc[name]), peaks(model, sc_tight[name])
+                    (p, nf, r), (q, _, rq) = peaks(model, sc[name], True), peaks(model, sc_tight[name], True)
                     nfev += nf
-                    worst = max(worst, float(np.max(np.abs(p - q) / np.maximum(np.abs(q), 1.0))))
+                    w_name = float(np.max(np.abs(p - q) / np.maximum(np.abs(q), 1.0)))
+                    if w_name > 1e-3 and w_name > worst:
+                        context = where_it_moved(name, r, rq, p, q)
+                    worst = max(worst, w_name)
                 worst_of_case.append(worst)
                 print(f"{label:26s} {args.method}: braking rtol {brtol:g} (velocities' atol {bs.atol_velocity}), crash rtol {rtol:g}: largest peak change against 100x tighter "
-                      f"{worst:.1e}; crash evaluations {nfev}", flush=True)
+                      f"{worst:.1e}; crash evaluations {nfev}" + (f"\n    above 1e-3: {context}" if context else ""), flush=True)
     w = np.array(worst_of_case)
     print(f"{w.size} runs: largest change median {np.median(w):.1e}, largest {w.max():.1e}, above 1e-3 in {(w > 1e-3).sum()}")
 
