@@ -1,8 +1,9 @@
-"""The reproduction report's and the README's figures are the shipped run's: the tables of
-docs/reproduction.md and the README's activations against docs/figures/reproduction/summary.json
-(the output of `footwell reproduce --route both --sweep --out docs/figures/reproduction`).
-Until session 20 these were synced by hand and nothing checked them; a re-run that moved a
-figure and a doc left behind would now fail here."""
+"""The docs show the shipped runs' figures: the tables of docs/reproduction.md and the README's
+activations against docs/figures/reproduction/summary.json (the output of `footwell reproduce
+--route both --sweep --out docs/figures/reproduction`), and the tables of the options' pages
+against the tables their examples wrote beside their figures (docs/figures/*/*.md). Until
+session 20 these were synced by hand and nothing checked them (only the restraints example's
+CSV); a re-run that moved a figure and a doc left behind would now fail here."""
 
 import json
 import re
@@ -63,3 +64,49 @@ def test_the_sum_of_activations_and_the_readme_agree_with_the_shipped_optimum():
     m = re.search(r"vasti (\d+\.\d) %,\s+soleus\s+(\d+\.\d) %", README)
     assert m, "the README no longer quotes the optimum's activations in the expected form"
     assert (float(m.group(1)), float(m.group(2))) == (round(100 * act["vasti"], 1), round(100 * act["soleus"], 1))
+
+
+#: (doc, table its example wrote, the fewest rows they must share): every doc row whose first two
+#: cells (in a table of as many columns) match a row of the example's own table must show its values
+GENERATED_TABLES = [
+    ("docs/intrusion.md", "docs/figures/intrusion/intrusion.md", 30),
+    ("docs/intrusion.md", "docs/figures/intrusion/file_vs_ramp.md", 5),
+    ("docs/knee_bolster.md", "docs/figures/knee_bolster/knee_bolster_peaks.md", 10),
+    ("docs/bracing.md", "docs/figures/bracing/bracing.md", 10),
+    ("docs/reproduction.md", "docs/figures/reproduction/sensitivity.md", 15),
+    ("docs/restraints.md", "docs/figures/restraints/restraints.md", 30),
+]
+
+
+def keyed_rows(text: str) -> dict:
+    """{(number of columns, first cell, second cell): cells} of every table body row."""
+    rows, in_table = {}, False
+    for line in text.splitlines():
+        if not line.startswith("|"):
+            in_table = False
+            continue
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if not in_table:  # the header
+            in_table = True
+        elif not set(line.replace("|", "").strip()) <= set("-: "):
+            rows[(len(cells), cells[0], cells[1] if len(cells) > 1 else "")] = cells
+    return rows
+
+
+def same_cell(a: str, b: str) -> bool:
+    if a == b:
+        return True
+    try:  # "0" in a doc for the example's "0.00", also in lists "0, 0" for "0.00, 0.00"
+        xs, ys = a.split(","), b.split(",")
+        return len(xs) == len(ys) and all(float(x) == float(y) for x, y in zip(xs, ys))
+    except ValueError:
+        return False
+
+
+@pytest.mark.parametrize("doc, generated, fewest", GENERATED_TABLES)
+def test_doc_tables_show_what_their_example_wrote(doc, generated, fewest):
+    d, g = keyed_rows((ROOT / doc).read_text(encoding="utf-8")), keyed_rows((ROOT / generated).read_text(encoding="utf-8"))
+    shared = [k for k in d if k in g]
+    assert len(shared) >= fewest, f"{doc} shares only {len(shared)} rows with {generated}"
+    for k in shared:
+        assert all(same_cell(a, b) for a, b in zip(d[k], g[k], strict=True)), f"{doc}: {' | '.join(d[k])}\n  {generated}: {' | '.join(g[k])}"
