@@ -110,3 +110,33 @@ def test_doc_tables_show_what_their_example_wrote(doc, generated, fewest):
     assert len(shared) >= fewest, f"{doc} shares only {len(shared)} rows with {generated}"
     for k in shared:
         assert all(same_cell(a, b) for a, b in zip(d[k], g[k], strict=True)), f"{doc}: {' | '.join(d[k])}\n  {generated}: {' | '.join(g[k])}"
+
+
+UNCERTAINTY = json.loads((ROOT / "docs/figures/uncertainty/uncertainty.json").read_text())
+
+
+@pytest.mark.parametrize("key", sorted(UNCERTAINTY["peaks"]))
+def test_the_uncertainty_table_is_the_shipped_study(key):
+    """reproduction.md section 8's table against docs/figures/uncertainty/uncertainty.json (the
+    output of `footwell reproduce --uncertainty 1000 --out docs/figures/uncertainty`)."""
+    crash, series = key.split("_", 1)
+    rows = [r for r in table_rows_starting(REPORT, f"{crash} {series}") if len(r) == 6]
+    assert len(rows) == 1, f"reproduction.md has {len(rows)} uncertainty rows for {key}"
+    median, band, paper, pct, inside = rows[0][1:]
+    q = UNCERTAINTY["peaks"][key]
+    assert int(median) == round(q["median"])
+    assert band == f"{round(q['p05'])}–{round(q['p95'])}"
+    assert float(paper) == q["paper"]
+    assert pct == f"{round(q['paper_percentile'])} %"
+    assert inside == ("yes" if q["paper_inside_90"] else "no")
+
+
+def table_rows_starting(text: str, prefix: str) -> list[list[str]]:
+    """The cells of every table row whose first cell is ``prefix`` or starts with it and a space."""
+    out = []
+    for line in text.splitlines():
+        if line.startswith("|"):
+            cells = [c.strip() for c in line.strip().strip("|").split("|")]
+            if cells[0] == prefix or cells[0].startswith(prefix + " "):
+                out.append(cells)
+    return out
