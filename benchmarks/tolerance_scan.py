@@ -2,8 +2,8 @@
 
 For the default model and the two toepan variants (40 and 50 deg, at about their braking optima
 from docs/reproduction.md), runs the 4 s braking at each braking rtol and at 100x tighter, then
-the three crashes at each crash rtol (atol = rtol / 100, and rtol for the velocities as in
-CRASH_SOLVER) and at 100x tighter, all with one
+the three crashes at each crash rtol (atol = rtol / 100, the solvers' own atol at their own rtol
+(_atol), and rtol for the velocities as in CRASH_SOLVER) and at 100x tighter, all with one
 integration method, and prints the largest relative change of a crash peak and the evaluations.
 ``--wide``: 15 neighbouring cases instead (WIDE_CASES), and the spread of their largest changes;
 ``--further``: 24 more (FURTHER_CASES, other angles and activation sets, hip and gastrocnemius
@@ -63,7 +63,7 @@ def peaks(model, scenario, with_result: bool = False):
     return (p, r.stats["nfev"], r) if with_result else (p, r.stats["nfev"])
 
 
-def where_it_moved(name, r, q_res, p, q) -> str:
+def where_it_moved(name, q_res, p, q) -> str:
     """The peak that moved most, when it peaks, and the right foot's contact there: what a change
     above the bound hangs on."""
     j = int(np.argmax(np.abs(p - q) / np.maximum(np.abs(q), 1.0)))
@@ -106,11 +106,11 @@ def main(argv=None):
                 sc_tight = crash_scenarios(model, end_tight, act, solver=solver.tightened(100))
                 worst, nfev, context = 0.0, 0, ""
                 for name in ("NM", "MN", "MX"):
-                    (p, nf, r), (q, _, rq) = peaks(model, sc[name], True), peaks(model, sc_tight[name], True)
+                    (p, nf), (q, _, rq) = peaks(model, sc[name]), peaks(model, sc_tight[name], True)
                     nfev += nf
                     w_name = float(np.max(np.abs(p - q) / np.maximum(np.abs(q), 1.0)))
                     if w_name > 1e-3 and w_name > worst:
-                        context = where_it_moved(name, r, rq, p, q)
+                        context = where_it_moved(name, rq, p, q)
                     worst = max(worst, w_name)
                 worst_of_case.append(worst)
                 print(f"{label:26s} {args.method}: braking rtol {brtol:g} (velocities' atol {bs.atol_velocity}), crash rtol {rtol:g}: largest peak change against 100x tighter "

@@ -22,9 +22,8 @@ bound of 1e-3 elsewhere. Rerun this only when a change is meant to move the pape
 (or to capture a new environment, with no change to the code), and say so in the commit.
 """
 
-import platform
-
 import json
+import platform
 import subprocess
 import sys
 import tempfile
@@ -57,6 +56,16 @@ def environment() -> dict:
     return {"python": platform.python_version(), "numpy": numpy.__version__, "scipy": scipy.__version__,
             "numba": numba.__version__, "llvmlite": llvmlite.__version__, "cpu": llvm.get_host_cpu_name(),
             "cpu_features": llvm.get_host_cpu_features().flatten()}
+
+
+#: how closely a value must repeat the reference's outside its environment: the tolerance
+#: convergence bound, relative, and an absolute floor (a peak's time, in s, may move by a few
+#: output samples on a flat top)
+ELSEWHERE_REL = 1e-3
+
+
+def elsewhere_abs(key: str) -> float:
+    return 5e-4 if key.endswith("_s") else 1e-6
 
 
 def same_environment() -> bool:

@@ -16,12 +16,11 @@ import pytest
 
 from footwell.experiments.reproduce import reproduce
 
-from tests.data.make_reproduction_reference import reference, same_environment
+from tests.data.make_reproduction_reference import ELSEWHERE_REL, elsewhere_abs, reference, same_environment
 
 REF = json.loads((Path(__file__).parents[1] / "data" / "reproduction_reference.json").read_text())
 #: bit-level where the reference was made; the convergence bound elsewhere (module docstring)
 SAME_ENVIRONMENT = same_environment()
-REL = 1e-9 if SAME_ENVIRONMENT else 1e-3
 
 
 @pytest.fixture(scope="module")
@@ -33,9 +32,8 @@ def _same(a, b, where):
     if a is None or b is None:
         assert a is None and b is None, where
     else:
-        # elsewhere a peak's time may move by a few output samples on a flat top
-        floor = 1e-12 if SAME_ENVIRONMENT else (5e-4 if "time_of" in where else 1e-6)
-        assert a == pytest.approx(b, rel=REL, abs=floor), where
+        rel, floor = (1e-9, 1e-12) if SAME_ENVIRONMENT else (ELSEWHERE_REL, elsewhere_abs(where))
+        assert a == pytest.approx(b, rel=rel, abs=floor), where
 
 
 def test_braking_optimum_unchanged(now):

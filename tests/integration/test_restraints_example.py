@@ -12,9 +12,10 @@ from pathlib import Path
 
 import pytest
 
-from tests.data.make_reproduction_reference import same_environment
+from tests.data.make_reproduction_reference import ELSEWHERE_REL, elsewhere_abs, same_environment
 
 ROOT = Path(__file__).resolve().parents[2]
+SAME_ENVIRONMENT = same_environment()
 
 
 def read_rows(path):
@@ -53,7 +54,7 @@ def test_the_paper_rows_are_the_reproduction(example):
             if want is None:
                 assert got == ""
             else:
-                rel = 1e-8 if same_environment() else 1e-3  # the CSV keeps 9 digits
+                rel = 1e-8 if SAME_ENVIRONMENT else ELSEWHERE_REL  # the CSV keeps 9 digits
                 assert float(got) == pytest.approx(want, rel=rel), (r["crash"], k)
         assert r["pelvis_through_seat_back"] == "True"  # the paper model's late-phase artefact
 
@@ -85,5 +86,5 @@ def test_the_shipped_table_is_current(example):
             if v in ("", "True", "False", "success") or k in ("config", "crash", "status"):
                 assert v == b[k], (a["config"], a["crash"], k)
             else:
-                rel, floor = (1e-6, 1e-9) if same_environment() else (1e-3, 5e-4 if k.endswith("_s") else 1e-6)
+                rel, floor = (1e-6, 1e-9) if SAME_ENVIRONMENT else (ELSEWHERE_REL, elsewhere_abs(k))
                 assert float(v) == pytest.approx(float(b[k]), rel=rel, abs=floor), (a["config"], a["crash"], k)

@@ -26,12 +26,13 @@ PEAK_ROWS = {
 }
 
 
-def table_rows(text: str, first_cell: str) -> list[list[str]]:
-    """The cells of every markdown table row whose first cell is ``first_cell``."""
+def table_rows(text: str, first_cell: str, prefix: bool = False) -> list[list[str]]:
+    """The cells of every markdown table row whose first cell is ``first_cell`` (or, with
+    ``prefix``, starts with it and a space)."""
     rows = []
     for line in text.splitlines():
         cells = [c.strip() for c in line.strip().strip("|").split("|")]
-        if line.startswith("|") and cells[0] == first_cell:
+        if line.startswith("|") and (cells[0] == first_cell or (prefix and cells[0].startswith(first_cell + " "))):
             rows.append(cells)
     return rows
 
@@ -120,7 +121,7 @@ def test_the_uncertainty_table_is_the_shipped_study(key):
     """reproduction.md section 8's table against docs/figures/uncertainty/uncertainty.json (the
     output of `footwell reproduce --uncertainty 1000 --out docs/figures/uncertainty`)."""
     crash, series = key.split("_", 1)
-    rows = [r for r in table_rows_starting(REPORT, f"{crash} {series}") if len(r) == 6]
+    rows = [r for r in table_rows(REPORT, f"{crash} {series}", prefix=True) if len(r) == 6]
     assert len(rows) == 1, f"reproduction.md has {len(rows)} uncertainty rows for {key}"
     median, band, paper, pct, inside = rows[0][1:]
     q = UNCERTAINTY["peaks"][key]
@@ -129,14 +130,3 @@ def test_the_uncertainty_table_is_the_shipped_study(key):
     assert float(paper) == q["paper"]
     assert pct == f"{round(q['paper_percentile'])} %"
     assert inside == ("yes" if q["paper_inside_90"] else "no")
-
-
-def table_rows_starting(text: str, prefix: str) -> list[list[str]]:
-    """The cells of every table row whose first cell is ``prefix`` or starts with it and a space."""
-    out = []
-    for line in text.splitlines():
-        if line.startswith("|"):
-            cells = [c.strip() for c in line.strip().strip("|").split("|")]
-            if cells[0] == prefix or cells[0].startswith(prefix + " "):
-                out.append(cells)
-    return out

@@ -726,9 +726,8 @@ def check_resumable(out: Path, manifest: dict) -> None:
     from footwell.errors import FootwellOutputError
 
     path = out / RUN_MANIFEST
-    started = any((out / "parts").glob("part-*.parquet")) or any((out / "braking").glob("*.json")) or (out / "samples.parquet").exists()
     if not path.exists():
-        if started:
+        if _earlier_results(out):
             raise FootwellOutputError(
                 f"{out}: cannot resume this run: it has results but no {RUN_MANIFEST} (made before footwell recorded "
                 f"what made a run, or not by a study), so nothing shows that this study file, model and footwell made them. "
@@ -751,16 +750,20 @@ def _short(v) -> str:
     return s if len(s) <= 16 else s[:12] + "..."
 
 
+def _earlier_results(run_path: Path) -> list[Path]:
+    """An earlier run's results in run_path: its row parts, braking records and merged table."""
+    found = list((run_path / "parts").glob("part-*.parquet")) + list((run_path / "braking").glob("*.json"))
+    return found + [run_path / "samples.parquet"] if (run_path / "samples.parquet").exists() else found
+
+
 def _forget_earlier_run(run_path: Path) -> None:
     """An overwritten study starts afresh: remove an earlier run's row parts, merged table and
     braking records. Kept, they were read back as this run's (samples.parquet keeps the first
     row of each sample and crash, and braking records are reused by key, which does not see the
     code or the solver), so --overwrite used to return the earlier run's results. Only --resume
     continues an earlier run."""
-    for p in list((run_path / "parts").glob("part-*.parquet")) + list((run_path / "braking").glob("*.json")):
+    for p in _earlier_results(run_path):
         p.unlink()
-    if (run_path / "samples.parquet").exists():
-        (run_path / "samples.parquet").unlink()
 
 
 def run_study(sf: StudyFile, out_dir, model=None, *, workers: int | None = None, scheduler: str | None = None, client=None,
