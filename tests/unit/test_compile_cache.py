@@ -27,3 +27,30 @@ def test_an_edit_to_any_kernel_module_drops_every_cache(tmp_path, monkeypatch):
     (tmp_path / "physics" / "mod.py").write_text("# physics, edited\n")
     C._drop_stale_caches()
     assert not list(tmp_path.glob("*/__pycache__/*.nb?"))
+
+
+def test_with_numba_cache_dir_the_caches_there_are_dropped_too(tmp_path, monkeypatch):
+    """With NUMBA_CACHE_DIR set numba keeps the caches in a folder of its own per source
+    directory (numba.core.caching, _UserProvidedCacheLocator), not in __pycache__: an edit to an
+    inlined helper's module left the state derivative's old code there (seen in session 21,
+    timing a contact-loop variant with its own NUMBA_CACHE_DIR)."""
+    from numba.core import config
+    from numba.core.caching import _CacheLocator
+
+    package, cache_dir = tmp_path / "pkg", tmp_path / "numba_cache"
+    _tree(package)
+    monkeypatch.setattr(C, "_PACKAGE", package)
+    monkeypatch.setattr(config, "CACHE_DIR", str(cache_dir))
+    folders = [cache_dir / _CacheLocator.get_suitable_cache_subpath(str(package / d / "mod.py")) for d in C._KERNEL_DIRS]
+    for f in folders:
+        f.mkdir(parents=True)
+        (f / "mod.f-1.py311.nbi").write_bytes(b"index")
+    C._drop_stale_caches()  # no stamp yet
+    assert not list(cache_dir.glob("*/*.nb?"))
+    (folders[0] / "mod.f-1.py311.nbi").write_bytes(b"index")
+    C._drop_stale_caches()  # nothing changed: kept
+    assert list(cache_dir.glob("*/*.nbi"))
+    (package / "physics" / "mod.py").write_text("# physics, edited\n")
+    C._drop_stale_caches()
+    assert not list(cache_dir.glob("*/*.nb?"))
+    assert list(package.glob("*/__pycache__/*.nb?")), "the in-tree caches are not numba's while NUMBA_CACHE_DIR is set"

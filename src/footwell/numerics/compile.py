@@ -18,6 +18,18 @@ _PACKAGE = Path(__file__).resolve().parents[1]
 _KERNEL_DIRS = ("physics", "numerics", "model")
 
 
+def _cache_folders() -> list[Path]:
+    """The folders numba keeps the kernel modules' caches in, one per kernel directory: its
+    ``__pycache__``, or with NUMBA_CACHE_DIR set numba's folder for that directory there
+    (numba.core.caching: the directory's name and the SHA-1 of its path)."""
+    from numba.core import config
+    from numba.core.caching import _CacheLocator
+
+    if config.CACHE_DIR:
+        return [Path(config.CACHE_DIR) / _CacheLocator.get_suitable_cache_subpath(str(_PACKAGE / d / "x.py")) for d in _KERNEL_DIRS]
+    return [_PACKAGE / d / "__pycache__" for d in _KERNEL_DIRS]
+
+
 def _drop_stale_caches() -> None:
     """Remove numba's on-disk caches when any kernel source changed.
 
@@ -25,22 +37,24 @@ def _drop_stale_caches() -> None:
     another module (``inline="always"``, e.g. the muscle curves inside the state derivative)
     can change without invalidating the caller's cache, which then runs the old code. So the
     caches are keyed here by a hash of every kernel module: a change to any of them drops them
-    all (they are rebuilt on first use). Unwritable trees (a read-only install) are left alone.
+    all (they are rebuilt on first use), wherever numba keeps them now (:func:`_cache_folders`;
+    each place has its own stamp). Unwritable trees (a read-only install) are left alone.
     """
     digest = hashlib.sha256()
     files = sorted(f for d in _KERNEL_DIRS for f in (_PACKAGE / d).glob("*.py"))
     for f in files:
         digest.update(f.name.encode())
         digest.update(f.read_bytes())
-    stamp = _PACKAGE / "numerics" / "__pycache__" / "kernels.sha256"
+    folders = _cache_folders()
+    stamp = folders[_KERNEL_DIRS.index("numerics")] / "kernels.sha256"
     new = digest.hexdigest()
     try:
         if stamp.exists() and stamp.read_text() == new:
             return
-        for d in _KERNEL_DIRS:
-            for cached in (_PACKAGE / d / "__pycache__").glob("*.nb[ic]"):
+        for folder in folders:
+            for cached in folder.glob("*.nb[ic]"):
                 cached.unlink()
-        stamp.parent.mkdir(exist_ok=True)
+        stamp.parent.mkdir(parents=True, exist_ok=True)
         stamp.write_text(new)
     except OSError:
         pass

@@ -36,9 +36,10 @@ Two versions compute the same sums:
   easy to read.
 * :func:`contact_loads_grouped` visits contiguous groups of points that share segment, law,
   surfaces and output region (:func:`footwell.model.assembly.contact_groups`), with the segment's and the
-  surface's constants taken out of the inner loop, and evaluates the linear law's groups
-  without early exits (``linear_spring_damper`` and ``smooth_coulomb_friction`` written out,
-  unloaded points giving zero). Two passes: :func:`segment_loads_grouped` (the segments) and,
+  surface's constants taken out of the inner loop, one loop per law, and the linear law
+  (``linear_spring_damper`` and ``smooth_coulomb_friction``) written out. Every loop skips an
+  unloaded point at once (the seat's loop, without early exits up to session 20, made every
+  evaluation about 8 % slower: docs/performance.md, eighth round). Two passes: :func:`segment_loads_grouped` (the segments) and,
   only when there are corners, :func:`corner_loads_grouped` (through
   :func:`corner_loads_if_any`, which numba compiles to nothing for a model without them), so
   that with the corner contact off the state derivative runs and compiles exactly what it did
@@ -337,12 +338,14 @@ def segment_loads_grouped(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, o
                     ry = oy + ly - sy
                     along = rx * ux + ry * uy
                     dist = rx * nx + ry * ny
-                    inside = along >= 0.0 and along <= length and dist < 0.0
-                    deepest = max(deepest, -dist if inside else 0.0)
+                    if along < 0.0 or along > length or dist >= 0.0:
+                        continue
+                    deepest = max(deepest, -dist)
                     rvx = ovx - w * ly
                     rvy = ovy + w * lx
                     fn = cp_k[i] * (-dist) - cp_c[i] * (rvx * nx + rvy * ny)
-                    fn = fn if (inside and fn > 0.0) else 0.0
+                    if fn <= 0.0:
+                        continue
                     vt = rvx * ux + rvy * uy
                     ft = -mu * fn * vt / math.sqrt(vt * vt + v_fric * v_fric)
                     fx = fn * nx + ft * ux
