@@ -22,7 +22,7 @@ from footwell.experiments.crash import crash_scenarios  # noqa: E402
 from footwell.experiments.run_scenario import braking_optimum  # noqa: E402
 from footwell.model.model import load_model  # noqa: E402
 from footwell.numerics.integrators import _jacobian_fd  # noqa: E402
-from footwell.numerics.jacobian import jacobian, new_jacobian_workspace  # noqa: E402
+from footwell.numerics.jacobian import jacobian_of_evaluated, new_jacobian_workspace  # noqa: E402
 from footwell.numerics.rhs import evaluate, new_workspace  # noqa: E402
 from footwell.simulation import Scenario, make_inputs, simulate  # noqa: E402
 
@@ -47,7 +47,9 @@ def loop_jac(n, t, x, A, inp):
     jws = new_jacobian_workspace()
     s = 0.0
     for _ in range(n):
-        jacobian(t, x, A, inp, ws, jws, dx, J)
+        # what jacobian.jacobian does (a Python function since the kernels are joined by pointers)
+        evaluate(t, x, A, inp, ws, dx, jws.out1)
+        jacobian_of_evaluated(t, x, A, inp, ws, jws, dx, J)
         s += J[10, 3]
     return s
 

@@ -19,7 +19,7 @@ from footwell.experiments.reproduce import GRADIENT_START  # noqa: E402
 from footwell.model.assembly import with_derived_contacts  # noqa: E402
 from footwell.model.model import load_model  # noqa: E402
 from footwell.numerics.rhs import evaluate, new_workspace, outputs_along  # noqa: E402
-from footwell.simulation import _impact_time, _integrate_phases, make_inputs, outputs_in_two_threads, simulate  # noqa: E402
+from footwell.simulation import OutputPipeline, _impact_time, _integrate_phases, make_inputs, outputs_in_two_threads, simulate  # noqa: E402
 
 
 
@@ -59,6 +59,16 @@ def main():
 
     # the parts are timed in the same rounds (interleaved), so that a change in the machine's
     # load moves them together; medians over 15 rounds
+    # how long simulate() waits after the integration for the outputs still queued
+    finish_s = []
+    finish = OutputPipeline.finish
+
+    def timed_finish(self):
+        t0 = time.perf_counter()
+        finish(self)
+        finish_s.append(time.perf_counter() - t0)
+
+    OutputPipeline.finish = timed_finish
     parts = {"total": lambda: simulate(model, sc), "integ": integ, "out1": lambda: outputs_along(t_out, r.x, A, inp),
              "out2": lambda: outputs_in_two_threads(t_out, r.x, A, inp)}
     times = {k: [] for k in parts}
@@ -76,6 +86,8 @@ def main():
     print(f"  outputs at the samples, alone   {1000 * to:7.1f} ms  (two threads after the run; {1000 * to1:.1f} ms in one)")
     print(f"  total beyond the integration    {1000 * (total - ti):7.1f} ms  (the outputs run in a second thread while it integrates;")
     print(f"                                             this is what is not hidden behind it, and the Python glue)")
+    print(f"  of which the outputs' tail       {1000 * float(np.median(finish_s[1:])):7.1f} ms  (queued rows computed after the integration ended)")
+    OutputPipeline.finish = finish
     i = int(np.argmin(np.abs(r.t - T_STATE)))
     x, t = r.x[i].copy(), float(r.t[i])
     n = 20000

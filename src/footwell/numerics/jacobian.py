@@ -569,12 +569,13 @@ def jacobian_of_evaluated(t, x, m, inp, ws, jws, dx, J):
                     fp = cp_k[i] + cp_c[i] * pr
                     fpd = cp_c[i] * pen
                 else:
-                    # branch-free (as in contact_loads_grouped): unloaded points give zeros
+                    if along < 0.0 or along > length or dist >= 0.0:
+                        continue
                     fn = cp_k[i] * pen + cp_c[i] * pr
-                    on = along >= 0.0 and along <= length and dist < 0.0 and fn > 0.0
-                    fn = fn if on else 0.0
-                    fp = cp_k[i] if on else 0.0
-                    fpd = cp_c[i] if on else 0.0
+                    if fn <= 0.0:
+                        continue
+                    fp = cp_k[i]
+                    fpd = cp_c[i]
                 vt = rvx * ux + rvy * uy
                 isq = 1.0 / math.sqrt(vt * vt + v02)
                 ft_fn = -mu * vt * isq  # dFt/dFn
