@@ -57,8 +57,6 @@ def main():
     def integ():
         _integrate_phases(A, inp, sc.solver, atol, sc.initial_state, t_out, x_out, 0.0, sc.end_time_s, _impact_time(sc))
 
-    # the parts are timed in the same rounds (interleaved), so that a change in the machine's
-    # load moves them together; medians over 15 rounds
     # how long simulate() waits after the integration for the outputs still queued
     finish_s = []
     finish = OutputPipeline.finish
@@ -69,6 +67,8 @@ def main():
         finish_s.append(time.perf_counter() - t0)
 
     OutputPipeline.finish = timed_finish
+    # the parts are timed in the same rounds (interleaved), so that a change in the machine's
+    # load moves them together; medians over 15 rounds
     parts = {"total": lambda: simulate(model, sc), "integ": integ, "out1": lambda: outputs_along(t_out, r.x, A, inp),
              "out2": lambda: outputs_in_two_threads(t_out, r.x, A, inp)}
     times = {k: [] for k in parts}

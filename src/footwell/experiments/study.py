@@ -753,7 +753,10 @@ def _short(v) -> str:
 def _earlier_results(run_path: Path) -> list[Path]:
     """An earlier run's results in run_path: its row parts, braking records and merged table."""
     found = list((run_path / "parts").glob("part-*.parquet")) + list((run_path / "braking").glob("*.json"))
-    return found + [run_path / "samples.parquet"] if (run_path / "samples.parquet").exists() else found
+    merged = run_path / "samples.parquet"
+    if merged.exists():
+        found.append(merged)
+    return found
 
 
 def _forget_earlier_run(run_path: Path) -> None:

@@ -38,8 +38,9 @@ Two versions compute the same sums:
   surfaces and output region (:func:`footwell.model.assembly.contact_groups`), with the segment's and the
   surface's constants taken out of the inner loop, one loop per law, and the linear law
   (``linear_spring_damper`` and ``smooth_coulomb_friction``) written out. Every loop skips an
-  unloaded point at once (the seat's loop, without early exits up to session 20, made every
-  evaluation about 8 % slower: docs/performance.md, eighth round). Two passes: :func:`segment_loads_grouped` (the segments) and,
+  unloaded point at once: the seat's loop, without early exits up to session 20, made the
+  evaluation about 10 % dearer along the crashes (docs/performance.md, eighth round). Two
+  passes: :func:`segment_loads_grouped` (the segments) and,
   only when there are corners, :func:`corner_loads_grouped` (through
   :func:`corner_loads_if_any`, which numba compiles to nothing for a model without them), so
   that with the corner contact off the state derivative runs and compiles exactly what it did

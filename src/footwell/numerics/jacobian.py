@@ -543,13 +543,13 @@ def jacobian_of_evaluated(t, x, m, inp, ws, jws, dx, J):
                 ry = oy + ly - sy
                 along = rx * ux + ry * uy
                 dist = rx * nx + ry * ny
+                if along < 0.0 or along > length or dist >= 0.0:
+                    continue  # off the surface: no load, no derivative
                 rvx = ovx - om * ly
                 rvy = ovy + om * lx
                 pen = -dist
                 pr = -(rvx * nx + rvy * ny)
                 if foot:
-                    if along < 0.0 or along > length or dist >= 0.0:
-                        continue
                     lp = math.log(pen)
                     elastic = fa * math.exp(fb * lp)
                     r2 = pr * pr + fv2
@@ -561,16 +561,12 @@ def jacobian_of_evaluated(t, x, m, inp, ws, jws, dx, J):
                     fpd = gdm * (fv2 + fe * pr * pr) / r2
                 elif knee:
                     # Hunt-Crossley knee law F_n = k p + lam p pdot: F_n,p = k + lam pdot, F_n,pd = lam p
-                    if along < 0.0 or along > length or dist >= 0.0:
-                        continue
                     fn = cp_k[i] * pen + cp_c[i] * pen * pr
                     if fn <= 0.0:
                         continue
                     fp = cp_k[i] + cp_c[i] * pr
                     fpd = cp_c[i] * pen
                 else:
-                    if along < 0.0 or along > length or dist >= 0.0:
-                        continue
                     fn = cp_k[i] * pen + cp_c[i] * pr
                     if fn <= 0.0:
                         continue
