@@ -54,3 +54,13 @@ def test_with_numba_cache_dir_the_caches_there_are_dropped_too(tmp_path, monkeyp
     C._drop_stale_caches()
     assert not list(cache_dir.glob("*/*.nb?"))
     assert list(package.glob("*/__pycache__/*.nb?")), "the in-tree caches are not numba's while NUMBA_CACHE_DIR is set"
+
+
+def test_a_numba_without_its_cache_locator_helper_still_imports(tmp_path, monkeypatch):
+    """_cache_folders uses a private numba helper; without it, the in-tree folders are used."""
+    from numba.core import caching, config
+
+    monkeypatch.setattr(C, "_PACKAGE", tmp_path)
+    monkeypatch.setattr(config, "CACHE_DIR", str(tmp_path / "numba_cache"))
+    monkeypatch.delattr(caching._CacheLocator, "get_suitable_cache_subpath")
+    assert C._cache_folders() == [tmp_path / d / "__pycache__" for d in C._KERNEL_DIRS]

@@ -23,11 +23,17 @@ def _cache_folders() -> list[Path]:
     ``__pycache__``, or with NUMBA_CACHE_DIR set numba's folder for that directory there
     (numba.core.caching: the directory's name and the SHA-1 of its path)."""
     from numba.core import config
-    from numba.core.caching import _CacheLocator
 
-    if config.CACHE_DIR:
-        return [Path(config.CACHE_DIR) / _CacheLocator.get_suitable_cache_subpath(str(_PACKAGE / d / "x.py")) for d in _KERNEL_DIRS]
-    return [_PACKAGE / d / "__pycache__" for d in _KERNEL_DIRS]
+    in_tree = [_PACKAGE / d / "__pycache__" for d in _KERNEL_DIRS]
+    if not config.CACHE_DIR:
+        return in_tree
+    try:  # numba's own rule, a private helper: a numba without it must not stop the import
+        from numba.core.caching import _CacheLocator
+
+        subpath = _CacheLocator.get_suitable_cache_subpath
+    except (ImportError, AttributeError):
+        return in_tree
+    return [Path(config.CACHE_DIR) / subpath(str(_PACKAGE / d / "x.py")) for d in _KERNEL_DIRS]
 
 
 def _drop_stale_caches() -> None:
