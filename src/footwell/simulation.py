@@ -476,6 +476,8 @@ class OutputPipeline:
         self.cond = threading.Condition()
         self.closed = False
         self.error: BaseException | None = None
+        #: (the row arrays' type fingerprints, the output pass's compiled entry) after a first call
+        self.entry = None
         self.worker = threading.Thread(target=self._work, daemon=True)
         self.worker.start()
 
@@ -504,10 +506,22 @@ class OutputPipeline:
         return self.todo.popleft()
 
     def _run(self, job) -> None:
-        from footwell.numerics.rhs import outputs_into
+        from numba._dispatcher import compute_fingerprint
+
+        from footwell.numerics.kernel_pointers import compiled_entry, pointers_for
+        from footwell.numerics.rhs import outputs_into_kernel
 
         t_rows, x_rows, res_rows = job
-        outputs_into(t_rows, x_rows, self.A, self.inp, res_rows)
+        args = (t_rows, x_rows, self.A, self.inp, res_rows, pointers_for(self.A, self.inp)[0])
+        # every hand-over's rows are slices of the same arrays, so after the first call through
+        # numba's dispatch the compiled pass is called directly (kernel_pointers.compiled_entry)
+        kinds = tuple(compute_fingerprint(a) for a in job)
+        entry = self.entry
+        if entry is None or entry[0] != kinds:
+            outputs_into_kernel(*args)
+            self.entry = (kinds, compiled_entry(outputs_into_kernel, args))
+        else:
+            entry[1](*args)
 
     def _work(self) -> None:
         while True:
@@ -559,6 +573,7 @@ def run_integrator(method, A, inp, opts, atol, x0, ta, tb, t_out, x_out, pipe=No
     With an :class:`OutputPipeline` ``pipe`` (method ``bdf`` only), the outputs of the first
     ``pipe_rows`` rows (default: all) go into the rows of ``res`` while it integrates."""
     from footwell.numerics import integrators as integ
+    from footwell.numerics.kernel_pointers import compiled_entry, pointers_for
 
     args = integrator_arguments(A, inp, opts, atol, x0, ta, tb, t_out, x_out)
     if pipe is not None:
@@ -570,8 +585,12 @@ def run_integrator(method, A, inp, opts, atol, x0, ta, tb, t_out, x_out, pipe=No
         keep = t_out.size if pipe_rows is None else pipe_rows
         step = pipe.chunk_rows(t_out.size)
         written = handed = 0
+        f_eval, f_jac = pointers_for(A, inp)
+        call = integ.bdf_resume_kernel  # numba's dispatch the first time: it compiles or loads the kernel
         while True:
-            r = integ.bdf_resume(*args, counters, trace, state, min(written + step, t_out.size))
+            r = call(*args, counters, trace, state, min(written + step, t_out.size), f_eval, f_jac)
+            if call is integ.bdf_resume_kernel:
+                call = compiled_entry(call, (*args, counters, trace, state, written, f_eval, f_jac))
             written = r[1]
             n = min(written, keep)
             if n > handed:

@@ -80,3 +80,50 @@ def test_a_pointer_refuses_a_kernel_of_another_return_type():
     p = kp.KernelPointer(half, types.int64(types.float64))
     with pytest.raises(TypeError, match="returns float64, not int64"):
         p.__wrapper_address__()
+
+
+def test_compiled_entry_is_the_specialisation_the_dispatcher_ran(model, crash):
+    """compiled_entry finds the overload a call through numba's dispatch used: the same compiled
+    code, called without the dispatch, writes the same outputs; arguments of types never compiled
+    give back the dispatcher itself."""
+    from footwell.numerics.rhs import outputs_into_kernel
+
+    _, r, inp = crash
+    ts, xs = r.t[::5].copy(), r.x[::5].copy()
+    f_eval = kp.pointers_for(model.arrays, inp)[0]
+    one, two = np.empty((ts.size, NOUT)), np.full((ts.size, NOUT), np.nan)
+    args = (ts, xs, model.arrays, inp, one, f_eval)
+    outputs_into_kernel(*args)
+    entry = kp.compiled_entry(outputs_into_kernel, args)
+    assert entry is not outputs_into_kernel and entry is outputs_into_kernel.overloads[tuple(numba.typeof(a) for a in args)].entry_point
+    entry(ts, xs, model.arrays, inp, two, f_eval)
+    assert np.array_equal(one, two)
+    # float32 times: a specialisation nobody compiled
+    assert kp.compiled_entry(outputs_into_kernel, (ts.astype(np.float32), *args[1:])) is outputs_into_kernel
+
+
+def test_the_integrator_and_the_output_pass_skip_numbas_dispatch_after_their_first_call(model, crash, monkeypatch):
+    """A crash with the output pipeline calls the BDF kernel and the output pass through numba's
+    dispatch once each per phase and pipeline (the first call compiles or loads them) and their
+    compiled entries after that; the results are those of a run that always dispatches."""
+    import footwell.numerics.kernel_pointers as kpm
+    from footwell.simulation import SolverOptions
+
+    sc = Scenario(activations={"vasti": 0.2}, pulse=PULSE, impact_time_s=0.01, end_time_s=0.12, solver=SolverOptions(output_interval_s=1e-4))
+    fast = simulate(model, sc)
+    found = []
+
+    def counted(dispatcher, args):
+        found.append(dispatcher.py_func.__name__)
+        return real(dispatcher, args)
+
+    real = kpm.compiled_entry
+    monkeypatch.setattr(kpm, "compiled_entry", counted)
+    assert simulate(model, sc).stats == fast.stats
+    assert found.count("bdf_resume_kernel") == 2  # before and after the impact
+    assert found.count("outputs_into_kernel") >= 1
+    monkeypatch.setattr(kpm, "compiled_entry", lambda dispatcher, args: dispatcher)  # always through the dispatch
+    slow = simulate(model, sc)
+    assert np.array_equal(slow.x, fast.x)
+    for name in fast.outputs:
+        assert np.array_equal(slow.outputs[name], fast.outputs[name]), name

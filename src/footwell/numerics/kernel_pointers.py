@@ -217,3 +217,27 @@ def _type_of(tup):
     if t is None:
         t = _TYPES[fp] = numba.typeof(tup)
     return t
+
+
+def _arg_type(value):
+    """numba's type of one argument, as its dispatcher types it (a KernelPointer: its FunctionType)."""
+    if type(value) is KernelPointer:
+        return value.function_type
+    return _type_of(value)
+
+
+def compiled_entry(dispatcher, args):
+    """The compiled specialisation that ``dispatcher(*args)`` has run, as a callable that skips
+    numba's dispatch: its typing of the arguments and its search for the overload, which with the
+    model's and the inputs' tuples among them cost some 30-40 us a call, against about 9 us for
+    the call of the compiled code itself (docs/performance.md, ninth round). For a kernel a
+    simulation calls again and again with arguments of the same types (the BDF integrator between
+    its hand-overs to the output pipeline, the output pass on each hand-over). Call it only with
+    arguments of the types of ``args``: it converts them as that specialisation expects and does
+    not check. The dispatcher itself when no compiled specialisation for these types is found
+    (not compiled yet, or numba's internals changed)."""
+    try:
+        cres = dispatcher.overloads.get(tuple(_arg_type(a) for a in args))
+        return dispatcher if cres is None else cres.entry_point
+    except (AttributeError, TypeError, ValueError, NotImplementedError):
+        return dispatcher
