@@ -371,3 +371,17 @@ def test_study_can_vary_the_bolster_by_name(tmp_path, model):
         load_study(p, model)
     p.write_text(p.read_text().replace('target = "knee.bolster.gap_m"\nvalues = [0.02, 1.5]', 'target = "knee.bolster.enabled"\nvalues = [false, true]'))
     assert load_study(p, model).factors[0].values == (False, True)
+
+
+def test_femur_distal_points_are_the_thighs_points_below_the_cut(model):
+    """The femur output's list of points: every point of either thigh (segments 1 and 4) with local
+    y below the cut, ascending, none else; made again when the points change."""
+    from footwell.model.assembly import femur_distal_points
+
+    A = model.arrays
+    rule = [i for i in range(A.cp_seg.size) if A.cp_seg[i] in (1, 4) and A.cp_xy[i, 1] < A.fem_cut_y]
+    assert A.fem_distal_points.tolist() == rule and len(rule) > 0 and A.fem_distal_points.dtype == np.int64
+    keep = np.arange(A.cp_seg.size) % 2 == 0  # every other point
+    sub = with_derived_contacts(A, **{f: getattr(A, f)[keep] for f in ("cp_seg", "cp_xy", "cp_law", "cp_region", "cp_surf_lo", "cp_surf_hi", "cp_k", "cp_c")})
+    assert sub.fem_distal_points.tolist() == femur_distal_points(sub.cp_seg, sub.cp_xy, A.fem_cut_y).tolist()
+    assert sub.fem_distal_points.size < A.fem_distal_points.size and (np.isin(sub.cp_seg[sub.fem_distal_points], (1, 4))).all()

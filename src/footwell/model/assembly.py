@@ -53,8 +53,9 @@ ModelArrays = namedtuple(
         # belts (0 lap, 1 shoulder)
         "belt_anchor", "belt_attach", "belt_strain_at_ref", "belt_ref_force",
         # femur load cell (knee file): the cut's local y on the thigh, the mass distal of it on the
-        # thigh and that part's centre of mass (local y), muscles crossing the cut (6, 1 or 0)
-        "fem_cut_y", "fem_distal_mass", "fem_distal_com_y", "fem_spanning",
+        # thigh and that part's centre of mass (local y), muscles crossing the cut (6, 1 or 0), and
+        # the contact points on either thigh distal of the cut (indices, ascending; derived)
+        "fem_cut_y", "fem_distal_mass", "fem_distal_com_y", "fem_spanning", "fem_distal_points",
         # toepan and floorpan intrusion (intrusion file): the pivots (2, 2) of their rotation, in
         # the vehicle frame at rest (physics/intrusion.py); used only with an intrusion table
         "intr_pivot",
@@ -238,6 +239,16 @@ def surface_corners(surfaces: np.ndarray) -> np.ndarray:
     return np.array(rows, dtype=np.int64).reshape(-1, 2)
 
 
+def femur_distal_points(cp_seg, cp_xy, cut_y: float) -> np.ndarray:
+    """Indices (ascending, int64) of the contact points on either thigh whose local y is below
+    the femur load cell's cut ``cut_y`` (m; the thigh's y runs from 0 at the hip to minus its
+    length at the knee): the points whose contact loads the femur output adds
+    (numerics/contact_loads.py contact_force_distal_of), listed once so that it need not scan
+    every point of the model at each output sample."""
+    thighs = (1, 4)  # segment 1 + 3 leg (the order hat, thigh, shank, foot, thigh, shank, foot)
+    return np.flatnonzero(np.isin(np.asarray(cp_seg), thighs) & (np.asarray(cp_xy)[:, 1] < cut_y)).astype(np.int64)
+
+
 def corners_of(surfaces: np.ndarray, enabled: bool) -> np.ndarray | None:
     """The corners that load points: :func:`surface_corners` with the option on (possibly none,
     (0, 2)), None with it off."""
@@ -250,7 +261,8 @@ def with_derived_contacts(A: ModelArrays, **changes) -> ModelArrays:
     match them."""
     A = A._replace(**changes)
     return A._replace(cp_groups=contact_groups(A.cp_seg, A.cp_law, A.cp_surf_lo, A.cp_surf_hi, A.cp_region),
-                      surf_frame=surface_frames(A.surfaces), corners=corners_of(A.surfaces, A.corner_contact))
+                      surf_frame=surface_frames(A.surfaces), corners=corners_of(A.surfaces, A.corner_contact),
+                      fem_distal_points=femur_distal_points(A.cp_seg, A.cp_xy, A.fem_cut_y))
 
 
 def assemble(model) -> ModelArrays:
@@ -375,6 +387,7 @@ def assemble(model) -> ModelArrays:
         fem_distal_mass=float(f_mass * seg["thigh"]["mass_kg"]),
         fem_distal_com_y=float(-f_com * lt),
         fem_spanning=np.array([1.0 if name in FEMUR_SPANNING_MUSCLES else 0.0 for name in MUSCLE_NAMES]),
+        fem_distal_points=femur_distal_points(cp_seg, cp_xy, -cut * lt),
         intr_pivot=pivots(p, surfaces),
         pelvis_xy=pelvis_xy,
     )

@@ -425,18 +425,18 @@ def corner_loads_grouped(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, ou
 
 
 @njit_noalloc
-def contact_force_distal_of(m, s, y_cut, cs, sn, origin, omega, ovel, pose):
-    """The summed contact force (fx, fy) (N) on the points of segment ``s`` whose local y is below
-    ``y_cut`` (distal of a cut across the segment at local y = y_cut; the thigh's y runs from 0
-    at the hip to minus its length at the knee). The same laws and friction as
-    :func:`contact_loads_per_point`, point by point, corners included. Used for the femur load cell's output only
-    (the state derivative does not call it)."""
+def contact_force_distal_of(m, s, cs, sn, origin, omega, ovel, pose):
+    """The summed contact force (fx, fy) (N) on the points of thigh ``s`` distal of the femur load
+    cell's cut (``m.fem_distal_points``: local y below m.fem_cut_y; the thigh's y runs from 0 at
+    the hip to minus its length at the knee), in the order of their indices. The same laws and
+    friction as :func:`contact_loads_per_point`, point by point, corners included. Used for the
+    femur load cell's output only (the state derivative does not call it)."""
     cp_seg = m.cp_seg
     cp_xy = m.cp_xy
     fx_sum = 0.0
     fy_sum = 0.0
-    for i in range(cp_seg.shape[0]):
-        if cp_seg[i] != s or not cp_xy[i, 1] < y_cut:
+    for i in m.fem_distal_points:
+        if cp_seg[i] != s:
             continue
         px = origin[s, 0] + cs[s] * cp_xy[i, 0] - sn[s] * cp_xy[i, 1]
         py = origin[s, 1] + sn[s] * cp_xy[i, 0] + cs[s] * cp_xy[i, 1]

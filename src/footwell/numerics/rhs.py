@@ -438,7 +438,7 @@ def femur_outputs(m, qdd, cs, sn, origin, omega, ovel, com, com_bias, seg_f, pos
         fy += md * ay
         # external forces: shank and foot (seg_f[k] is their subtree sum, gravity included),
         # gravity on D, contacts on the thigh's points distal of the cut
-        cx, cy = contact_force_distal_of(m, t, m.fem_cut_y, cs, sn, origin, omega, ovel, pose)
+        cx, cy = contact_force_distal_of(m, t, cs, sn, origin, omega, ovel, pose)
         fx -= seg_f[k, 0] + cx
         fy -= seg_f[k, 1] + cy - md * g
         dx = origin[k, 0] - origin[t, 0]
