@@ -228,9 +228,10 @@ def _arg_type(value):
 
 def compiled_entry(dispatcher, args):
     """The compiled specialisation that ``dispatcher(*args)`` has run, as a callable that skips
-    numba's dispatch: its typing of the arguments and its search for the overload, which with the
-    model's and the inputs' tuples among them cost some 30-40 us a call, against about 9 us for
-    the call of the compiled code itself (docs/performance.md, ninth round). For a kernel a
+    numba's dispatch: its typing of the arguments and its search for the overload. With the
+    model's and the inputs' tuples among them, a call of the BDF kernel that does no work took
+    45 us through the dispatch and 14 us through the entry (benchmarks/dispatch_cost.py;
+    docs/performance.md, ninth round). For a kernel a
     simulation calls again and again with arguments of the same types (the BDF integrator between
     its hand-overs to the output pipeline, the output pass on each hand-over). Call it only with
     arguments of the types of ``args``: it converts them as that specialisation expects and does
