@@ -506,16 +506,14 @@ class OutputPipeline:
         return self.todo.popleft()
 
     def _run(self, job) -> None:
-        from numba._dispatcher import compute_fingerprint
-
-        from footwell.numerics.kernel_pointers import compiled_entry, pointers_for
+        from footwell.numerics.kernel_pointers import argument_kinds, compiled_entry, pointers_for
         from footwell.numerics.rhs import outputs_into_kernel
 
         t_rows, x_rows, res_rows = job
         args = (t_rows, x_rows, self.A, self.inp, res_rows, pointers_for(self.A, self.inp)[0])
         # every hand-over's rows are slices of the same arrays, so after the first call through
         # numba's dispatch the compiled pass is called directly (kernel_pointers.compiled_entry)
-        kinds = tuple(compute_fingerprint(a) for a in job)
+        kinds = argument_kinds(job)
         entry = self.entry
         if entry is None or entry[0] != kinds:
             outputs_into_kernel(*args)

@@ -242,3 +242,11 @@ def compiled_entry(dispatcher, args):
         return dispatcher if cres is None else cres.entry_point
     except (AttributeError, TypeError, ValueError, NotImplementedError):
         return dispatcher
+
+
+def argument_kinds(values) -> tuple:
+    """numba's type fingerprints of arrays and scalars (its dispatchers' own key, computed in C,
+    about 0.3 us an array): equal fingerprints, equal numba types. For a caller of a
+    :func:`compiled_entry` to check that new arguments have the types of the first call's."""
+    return tuple(compute_fingerprint(v) for v in values)
+
