@@ -145,3 +145,42 @@ def test_a_second_process_is_stopped_when_the_caller_fails_first(monkeypatch):
     assert child.poll() is not None and not os.path.exists(folder)
     monkeypatch.setenv(ca.ENV_SWITCH, "0")
     assert ca.SecondProcess().status == "off"
+
+
+def test_commands_on_workers_compile_ahead_only_for_the_embedded_cluster(tmp_path, monkeypatch):
+    """study, sensitivity, stress and reproduce --uncertainty compile a cold start's kernels in
+    this process and a second one before an embedded cluster starts (its workers then load them
+    from the shared cache), not for a scheduler given by address (other machines, other caches);
+    a taken output directory is refused before any compiling."""
+    import argparse
+    import contextlib
+    import inspect
+
+    from footwell.cli import main as cli
+    from footwell.errors import FootwellInputError
+
+    entered = []
+
+    @contextlib.contextmanager
+    def recording():
+        entered.append("enter")
+        yield
+        entered.append("compile")
+
+    monkeypatch.setattr(cli, "_compiling_ahead", recording)
+    with cli._compiling_ahead_for_workers(argparse.Namespace(scheduler="tcp://elsewhere:8786", out=tmp_path / "a", overwrite=False)):
+        pass
+    assert entered == []
+    with cli._compiling_ahead_for_workers(argparse.Namespace(scheduler=None, out=tmp_path / "b", overwrite=False)):
+        pass
+    assert entered == ["enter", "compile"] and (tmp_path / "b").is_dir()
+    taken = tmp_path / "c"
+    taken.mkdir()
+    (taken / "samples.parquet").write_text("earlier")
+    entered.clear()
+    with pytest.raises(FootwellInputError, match="earlier outputs"):
+        with cli._compiling_ahead_for_workers(argparse.Namespace(scheduler=None, out=taken, overwrite=False, resume=False)):
+            pass
+    assert entered == ["enter"]  # refused before the compiling
+    for name in ("cmd_study", "cmd_sensitivity", "cmd_stress", "_reproduce_uncertainty"):
+        assert "_compiling_ahead_for_workers(args)" in inspect.getsource(getattr(cli, name)), name

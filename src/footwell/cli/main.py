@@ -110,6 +110,26 @@ def _compiling_ahead():
         second.close()
 
 
+@contextlib.contextmanager
+def _compiling_ahead_for_workers(args):
+    """For the commands that run on Dask workers (study, sensitivity, stress, reproduce
+    --uncertainty): with the embedded cluster (no --scheduler), a cold start's kernels are
+    compiled as by :func:`_compiling_ahead`, in this process and a second one, before the
+    cluster starts. Its workers then load them from the disk cache they share with this process
+    instead of each compiling all of them alone (a cold 4-sample paper-uncertainty study waited
+    52 s for its first sample, docs/performance.md ninth round). With --scheduler the workers
+    may run on other machines, with other caches: nothing is compiled here. The output
+    directory is checked before the compiling, so that a taken one is refused at once."""
+    if getattr(args, "scheduler", None):
+        yield
+        return
+    from footwell.io.output import check_output_directory
+
+    with _compiling_ahead():
+        yield
+        check_output_directory(args.out, args.overwrite or getattr(args, "resume", False))
+
+
 def cmd_reproduce(args) -> int:
     if args.uncertainty is not None:
         return _reproduce_uncertainty(args)
@@ -124,9 +144,10 @@ def _reproduce_uncertainty(args) -> int:
     """`footwell reproduce --uncertainty N`: the paper's reproduction as a distribution (a study on Dask)."""
     from footwell.experiments.uncertainty import markdown_report, run_uncertainty
 
-    model = _load(args)
     if args.uncertainty < 1:
         raise FootwellInputError([Problem("option --uncertainty", f"{args.uncertainty} must be at least 1 sample")])
+    with _compiling_ahead_for_workers(args):
+        model = _load(args)
     report, res = run_uncertainty(model, args.out, args.uncertainty, workers=args.workers, scheduler=args.scheduler,
                                   overwrite=args.overwrite, resume=args.resume, record_timing=not args.no_timing, progress=True)
     print_study(res)
@@ -139,7 +160,8 @@ def _reproduce_uncertainty(args) -> int:
 def cmd_sensitivity(args) -> int:
     from footwell.experiments.sensitivity import markdown_table, sensitivity, write_sensitivity
 
-    model = _load(args)
+    with _compiling_ahead_for_workers(args):
+        model = _load(args)
     rows, res = sensitivity(model, args.out, only=args.only, workers=args.workers, scheduler=args.scheduler, overwrite=args.overwrite,
                             record_timing=not args.no_timing, progress=True)
     write_sensitivity(res.path, rows)
@@ -198,7 +220,8 @@ def cmd_stress(args) -> int:
 
     if args.count < 1:
         raise FootwellInputError([Problem("option --count", f"{args.count} must be at least 1")])
-    model = _load(args)
+    with _compiling_ahead_for_workers(args):
+        model = _load(args)
     rep, res = stress(model, args.out, count=args.count, seed=args.seed, workers=args.workers, scheduler=args.scheduler,
                       overwrite=args.overwrite, record_timing=not args.no_timing, progress=True)
     write_stress(res.path, rep)
@@ -214,10 +237,11 @@ def cmd_study(args) -> int:
     from footwell.experiments.study import run_study
     from footwell.io.study_file import load_study
 
-    model = _load(args)
-    sf = load_study(args.study, model)
-    if args.samples is not None:
-        sf = sf.with_samples(args.samples)
+    with _compiling_ahead_for_workers(args):
+        model = _load(args)
+        sf = load_study(args.study, model)
+        if args.samples is not None:
+            sf = sf.with_samples(args.samples)
     res = run_study(sf, args.out, model, workers=args.workers, scheduler=args.scheduler, resume=args.resume, overwrite=args.overwrite,
                     record_timing=not args.no_timing, progress=not args.quiet)
     print_study(res)
