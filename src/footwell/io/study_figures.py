@@ -131,15 +131,21 @@ def _factor_for_group(order, columns, cats):
     return out
 
 
-def study_figures(sf, table, summary: dict, directory):
+def study_figures(sf, table, summary: dict, directory) -> str:
+    """Write the study's figures into ``directory``. The scatter figures of all crashes but the
+    first are drawn in a second process while this one draws the rest (figures.draw_in_two_processes:
+    each scatter figure, a grid of a dozen panels, takes 1-2 s of matplotlib's layout and rendering).
+    Returns how they were drawn."""
     from pathlib import Path
+
+    from footwell.io.figures import draw_in_two_processes
 
     d = Path(directory)
     df = table.to_pandas()
-    peak_distributions(df, sf.crashes, d / "fig_peak_distributions.png", f"{sf.name}: peak forces over {summary['samples']} samples")
-    sensitivity_chart(summary, sf.crashes, d / "fig_sensitivity.png", f"{sf.name}: what each peak depends on")
-    for crash in sf.crashes:
-        scatter_top_factors(df, summary, sf, crash, d / f"fig_scatter_{crash}.png")
+    here = [(peak_distributions, (df, sf.crashes, d / "fig_peak_distributions.png", f"{sf.name}: peak forces over {summary['samples']} samples"), {}),
+            (sensitivity_chart, (summary, sf.crashes, d / "fig_sensitivity.png", f"{sf.name}: what each peak depends on"), {})]
+    scatter = [(scatter_top_factors, (df, summary, sf, crash, d / f"fig_scatter_{crash}.png"), {}) for crash in sf.crashes]
+    return draw_in_two_processes(scatter[1:], here + scatter[:1])
 
 
 __all__ = ["study_figures", "peak_distributions", "sensitivity_chart", "scatter_top_factors"]
