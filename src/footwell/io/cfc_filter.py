@@ -20,7 +20,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy import signal
 
 J211_FACTOR = 2.0775
 CFC_CLASSES = (60, 180, 600, 1000)
@@ -32,6 +31,8 @@ def j211_coefficients(cfc: float, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
     fd = J211_FACTOR * cfc
     if fd >= fs / 2.0:
         raise ValueError(f"sampling rate {fs:.6g} Hz is too low for CFC {cfc:g}: it must exceed {2 * fd:.6g} Hz")
+    from scipy import signal  # here, not at the top: its import takes about 1 s, and most runs filter nothing
+
     b, a = signal.butter(2, fd, btype="low", fs=fs)
     return b, a
 
@@ -60,6 +61,8 @@ def cfc_filter(x: np.ndarray, dt_s: float, cfc: float, pad_s: float = 0.01) -> n
         raise ValueError("a signal to filter needs at least 4 samples")
     b, a = j211_coefficients(cfc, dt_s)
     padlen = min(x.size - 1, max(9, int(round(pad_s / dt_s))))
+    from scipy import signal
+
     return signal.filtfilt(b, a, x, padtype="odd", padlen=padlen)
 
 
@@ -78,5 +81,7 @@ def remove_bias(t: np.ndarray, x: np.ndarray, window_s: tuple[float, float] | No
 def response_db(cfc: float, dt_s: float, freq_hz: np.ndarray) -> np.ndarray:
     """Magnitude (dB) of the combined forward-backward filter at the given frequencies."""
     b, a = j211_coefficients(cfc, dt_s)
+    from scipy import signal
+
     _, h = signal.freqz(b, a, worN=np.asarray(freq_hz, float), fs=1.0 / dt_s)
     return 20.0 * np.log10(np.abs(h) ** 2)
