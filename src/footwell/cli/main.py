@@ -116,8 +116,8 @@ def _compiling_ahead_for_workers(args):
     --uncertainty): with the embedded cluster (no --scheduler), a cold start's kernels are
     compiled as by :func:`_compiling_ahead`, in this process and a second one, before the
     cluster starts. Its workers then load them from the disk cache they share with this process
-    instead of each compiling all of them alone (a cold 4-sample paper-uncertainty study waited
-    52 s for its first sample, docs/performance.md ninth round). With --scheduler the workers
+    instead of each compiling all of them alone (a cold 4-sample paper-uncertainty study: 38.9
+    against 59.2 s, benchmarks/cold_study.py, docs/performance.md ninth round). With --scheduler the workers
     may run on other machines, with other caches: nothing is compiled here. The output
     directory is checked before the compiling, so that a taken one is refused at once."""
     if getattr(args, "scheduler", None):
