@@ -471,13 +471,18 @@ class OutputPipeline:
         import collections
         import threading
 
+        from footwell.numerics.kernel_pointers import RepeatedCall, pointers_for
+        from footwell.numerics.rhs import outputs_into_kernel
+
         self.A, self.inp = A, inp
         self.todo = collections.deque()
         self.cond = threading.Condition()
         self.closed = False
         self.error: BaseException | None = None
-        #: (the row arrays' type fingerprints, the output pass's compiled entry) after a first call
-        self.entry = None
+        # every hand-over's rows are slices of the same arrays, so after the first call through
+        # numba's dispatch the compiled pass is called directly
+        self.outputs = RepeatedCall(outputs_into_kernel, checked=(0, 1, 4))
+        self.f_eval = pointers_for(A, inp)[0]
         self.worker = threading.Thread(target=self._work, daemon=True)
         self.worker.start()
 
@@ -506,20 +511,8 @@ class OutputPipeline:
         return self.todo.popleft()
 
     def _run(self, job) -> None:
-        from footwell.numerics.kernel_pointers import argument_kinds, compiled_entry, pointers_for
-        from footwell.numerics.rhs import outputs_into_kernel
-
         t_rows, x_rows, res_rows = job
-        args = (t_rows, x_rows, self.A, self.inp, res_rows, pointers_for(self.A, self.inp)[0])
-        # every hand-over's rows are slices of the same arrays, so after the first call through
-        # numba's dispatch the compiled pass is called directly (kernel_pointers.compiled_entry)
-        kinds = argument_kinds(job)
-        entry = self.entry
-        if entry is None or entry[0] != kinds:
-            outputs_into_kernel(*args)
-            self.entry = (kinds, compiled_entry(outputs_into_kernel, args))
-        else:
-            entry[1](*args)
+        self.outputs(t_rows, x_rows, self.A, self.inp, res_rows, self.f_eval)
 
     def _work(self) -> None:
         while True:
@@ -571,7 +564,7 @@ def run_integrator(method, A, inp, opts, atol, x0, ta, tb, t_out, x_out, pipe=No
     With an :class:`OutputPipeline` ``pipe`` (method ``bdf`` only), the outputs of the first
     ``pipe_rows`` rows (default: all) go into the rows of ``res`` while it integrates."""
     from footwell.numerics import integrators as integ
-    from footwell.numerics.kernel_pointers import compiled_entry, pointers_for
+    from footwell.numerics.kernel_pointers import RepeatedCall, pointers_for
 
     args = integrator_arguments(A, inp, opts, atol, x0, ta, tb, t_out, x_out)
     if pipe is not None:
@@ -584,11 +577,9 @@ def run_integrator(method, A, inp, opts, atol, x0, ta, tb, t_out, x_out, pipe=No
         step = pipe.chunk_rows(t_out.size)
         written = handed = 0
         f_eval, f_jac = pointers_for(A, inp)
-        call = integ.bdf_resume_kernel  # numba's dispatch the first time: it compiles or loads the kernel
+        resume = RepeatedCall(integ.bdf_resume_kernel)  # the same objects at every call but the row to stop at
         while True:
-            r = call(*args, counters, trace, state, min(written + step, t_out.size), f_eval, f_jac)
-            if call is integ.bdf_resume_kernel:
-                call = compiled_entry(call, (*args, counters, trace, state, written, f_eval, f_jac))
+            r = resume(*args, counters, trace, state, min(written + step, t_out.size), f_eval, f_jac)
             written = r[1]
             n = min(written, keep)
             if n > handed:

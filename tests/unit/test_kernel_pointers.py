@@ -127,3 +127,24 @@ def test_the_integrator_and_the_output_pass_skip_numbas_dispatch_after_their_fir
     assert np.array_equal(slow.x, fast.x)
     for name in fast.outputs:
         assert np.array_equal(slow.outputs[name], fast.outputs[name]), name
+
+
+def test_a_repeated_call_dispatches_again_when_a_checked_argument_changes_type():
+    """RepeatedCall: the first call through numba's dispatch, the next through the compiled entry
+    while the checked arguments keep their types, through the dispatch again when one changes."""
+
+    @numba.njit
+    def total(x, k):
+        return x.sum() * k
+
+    def entry_of(*args):
+        return total.overloads[tuple(numba.typeof(a) for a in args)].entry_point
+
+    call = kp.RepeatedCall(total, checked=(0,))
+    assert call(np.arange(3.0), 2.0) == 6.0
+    first = call._entry
+    assert first[1] is entry_of(np.arange(3.0), 2.0)
+    assert call(np.arange(4.0), 2.0) == 12.0 and call._entry is first  # through the entry
+    assert call(np.arange(4), 2.0) == 12.0  # int64: dispatched again, which compiles it
+    assert call._entry is not first and call._entry[1] is entry_of(np.arange(4), 2.0)
+    assert len(total.overloads) == 2

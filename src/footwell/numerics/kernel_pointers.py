@@ -232,8 +232,8 @@ def compiled_entry(dispatcher, args):
     model's and the inputs' tuples among them, a call of the BDF kernel that does no work took
     45 us through the dispatch and 14 us through the entry (benchmarks/dispatch_cost.py;
     docs/performance.md, ninth round). For a kernel a
-    simulation calls again and again with arguments of the same types (the BDF integrator between
-    its hand-overs to the output pipeline, the output pass on each hand-over). Call it only with
+    simulation calls again and again with arguments of the same types (:class:`RepeatedCall`
+    uses it so). Call it only with
     arguments of the types of ``args``: it converts them as that specialisation expects and does
     not check. The dispatcher itself when no compiled specialisation for these types is found
     (not compiled yet, or numba's internals changed)."""
@@ -244,9 +244,26 @@ def compiled_entry(dispatcher, args):
         return dispatcher
 
 
-def argument_kinds(values) -> tuple:
-    """numba's type fingerprints of arrays and scalars (its dispatchers' own key, computed in C,
-    about 0.3 us an array): equal fingerprints, equal numba types. For a caller of a
-    :func:`compiled_entry` to check that new arguments have the types of the first call's."""
-    return tuple(compute_fingerprint(v) for v in values)
 
+class RepeatedCall:
+    """Calls of one kernel that a simulation makes again and again with arguments of the same
+    types (the BDF kernel between its hand-overs to the output pipeline, the output pass on each
+    hand-over): the first through numba's dispatch, which compiles or loads the kernel, the
+    next through the compiled entry it used (:func:`compiled_entry`). The arguments at the
+    positions ``checked``, new objects from call to call, have their numba type fingerprints
+    (computed in C, about 0.3 us an array) compared with the first call's, and a change goes
+    through the dispatch again; the others must keep their types. Threads may share one."""
+
+    def __init__(self, dispatcher, checked: tuple = ()):
+        self.dispatcher = dispatcher
+        self.checked = checked
+        self._entry = None  # (fingerprints of the checked arguments, the compiled entry)
+
+    def __call__(self, *args):
+        kinds = tuple(compute_fingerprint(args[i]) for i in self.checked)
+        hit = self._entry
+        if hit is not None and hit[0] == kinds:
+            return hit[1](*args)
+        result = self.dispatcher(*args)
+        self._entry = (kinds, compiled_entry(self.dispatcher, args))
+        return result
