@@ -1,4 +1,4 @@
-"""Profile the compiled code with Linux perf, by function: `python benchmarks/perf_profile.py [--run MN] [--runs 600]`.
+"""Profile the compiled code with Linux perf, by function: `python benchmarks/perf_profile.py [--run MN|braking] [--runs 600]`.
 
 perf sees numba's machine code as anonymous memory. This script compiles the kernels afresh
 (numba keeps no symbol names for code it loads from its cache, so give it an empty
@@ -52,19 +52,31 @@ def write_perf_map() -> int:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--run", default="MN", choices=("NM", "MN", "MX"))
+    ap.add_argument("--run", default="MN", choices=("NM", "MN", "MX", "braking"),
+                    help="a crash, or the 4 s braking simulation at the braking optimum")
     ap.add_argument("--runs", type=int, default=600)
     args = ap.parse_args(argv)
-    from footwell.experiments.braking import BrakingTargets, optimise_gradient
+    import numpy as np
+
+    from footwell.experiments.braking import BrakingTargets, optimise_gradient, simulate_braking
     from footwell.experiments.crash import crash_scenarios
     from footwell.experiments.reproduce import GRADIENT_START
     from footwell.model.model import load_model
-    from footwell.simulation import simulate
+    from footwell.simulation import design_state, simulate
 
     model = load_model()
     opt = optimise_gradient(model, BrakingTargets(), start=GRADIENT_START)
-    sc = crash_scenarios(model, opt.evaluation.end_state, opt.activations)[args.run]
-    simulate(model, sc)
+    if args.run == "braking":
+        a, x0 = np.array(list(opt.activations.values())), design_state(model)
+
+        def run():
+            return simulate_braking(model, a, x0)
+    else:
+        sc = crash_scenarios(model, opt.evaluation.end_state, opt.activations)[args.run]
+
+        def run():
+            return simulate(model, sc)
+    run()
     n = write_perf_map()
     if n == 0:
         print("no compiled functions with symbols: run with an empty NUMBA_CACHE_DIR and FOOTWELL_COMPILE_AHEAD=0")
@@ -73,8 +85,9 @@ def main(argv=None) -> int:
     time.sleep(2.0)
     t0 = time.perf_counter()
     for _ in range(args.runs):
-        r = simulate(model, sc)
-    print(f"{args.run}: {1000 * (time.perf_counter() - t0) / args.runs:.2f} ms per simulation, {r.stats['nfev']} evaluations")
+        r = run()
+    evals = "" if args.run == "braking" else f", {r.stats['nfev']} evaluations"
+    print(f"{args.run}: {1000 * (time.perf_counter() - t0) / args.runs:.2f} ms per simulation{evals}")
     return 0
 
 

@@ -767,7 +767,8 @@ BDF_ERROR_CONST = _BDF_KAPPA * BDF_GAMMA + 1.0 / np.arange(1, BDF_MAX_ORDER + 2)
 @njit
 def _bdf_change_d(D, order, factor, R, U, RU, tmp):
     """Rescale the difference array D (rows 0..order) to a step ``factor`` times the current
-    one: D <- (R(factor) U)^T D with R and U of Shampine & Reichelt (1997), as scipy's BDF."""
+    one: D <- (R(factor) U)^T D with R and U of Shampine & Reichelt (1997), as scipy's BDF.
+    ``tmp`` is a scratch array of at least order + 1 rows of D's width."""
     k = order + 1
     for which in range(2):
         f = factor if which == 0 else 1.0
@@ -786,15 +787,21 @@ def _bdf_change_d(D, order, factor, R, U, RU, tmp):
             for l in range(k):
                 acc += R[i, l] * U[l, j]
             RU[i, j] = acc
+    # row by row, so that LLVM vectorises along the state; each element still sums its k
+    # products from 0.0 in the order i = 0, 1, ..., k - 1 (bit-identical to a column at a time)
     n = D.shape[1]
-    for c in range(n):
-        for j in range(k):
-            acc = 0.0
-            for i in range(k):
-                acc += RU[i, j] * D[i, c]
-            tmp[j] = acc
-        for j in range(k):
-            D[j, c] = tmp[j]
+    for j in range(k):
+        out = tmp[j]
+        for c in range(n):
+            out[c] = 0.0
+        for i in range(k):
+            r = RU[i, j]
+            d = D[i]
+            for c in range(n):
+                out[c] += r * d[c]
+    for j in range(k):
+        for c in range(n):
+            D[j, c] = tmp[j, c]
 
 
 @njit
@@ -813,7 +820,7 @@ def _rms_scaled(v, scale):
 #: everything :func:`bdf_resume` carries from one step to the next: the scalars (slots _BS_*),
 #: the difference array D, the Jacobian J, the factorised reduced W matrix (W, piv) and y; then
 #: its scratch arrays (evaluation and Jacobian workspaces, the order-change matrices R, U, RU
-#: and a vector, the rows of ``vec`` (see _BV_*), a reduced vector), so that the integrator
+#: and a scratch of D's first rows, the rows of ``vec`` (see _BV_*), a reduced vector), so that the integrator
 #: itself allocates nothing and is compiled without numba's reference counting (which at every
 #: call of the state derivative counted references to each array of the model's and the
 #: inputs' tuples: most of the integrator's compile time)
@@ -847,7 +854,7 @@ def new_bdf_state(n, rtol, newton_tol=None):
     scal[_BS_NEWTON_TOL] = bdf_newton_tol(rtol, newton_tol)
     return BDFState(scal, np.zeros((BDF_MAX_ORDER + 3, n)), np.empty((n, n)), np.empty((n - NQ, n - NQ)),
                     np.zeros(n - NQ, dtype=np.int64), np.empty(n), new_workspace.py_func(), new_jacobian_workspace.py_func(),
-                    np.empty((k, k)), np.empty((k, k)), np.empty((k, k)), np.empty(k), np.empty((9, n)), np.empty(n - NQ),
+                    np.empty((k, k)), np.empty((k, k)), np.empty((k, k)), np.empty((k, n)), np.empty((9, n)), np.empty(n - NQ),
                     np.empty(1))
 
 
@@ -955,16 +962,24 @@ def bdf_resume_kernel(t0, x0, t_end, t_out, m, inp, rtol, atol, h0, h_max, max_s
                 n_equal = 0
                 lu_ok = False
                 h = t_new - t
+            # row by row of D, so that LLVM vectorises along the state; each element sums from
+            # 0.0 in the order k = 0, 1, ... as one at a time would (bit-identical)
             for i in range(n):
-                acc = 0.0
-                for k in range(order + 1):
-                    acc += D[k, i]
-                ypred[i] = acc
-                scale[i] = atol[i] + rtol * abs(acc)
-                acc = 0.0
-                for k in range(1, order + 1):
-                    acc += D[k, i] * gamma[k]
-                psi[i] = acc / alpha[order]
+                ypred[i] = 0.0
+                psi[i] = 0.0
+            for k in range(order + 1):
+                dk = D[k]
+                for i in range(n):
+                    ypred[i] += dk[i]
+            for k in range(1, order + 1):
+                dk = D[k]
+                gk = gamma[k]
+                for i in range(n):
+                    psi[i] += dk[i] * gk
+            ia = alpha[order]
+            for i in range(n):
+                scale[i] = atol[i] + rtol * abs(ypred[i])
+                psi[i] = psi[i] / ia
             c = h / alpha[order]
             converged = False
             n_iter = 0

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from footwell.numerics.compile import njit, njit_inline
 
 
@@ -59,12 +61,16 @@ def lu_factor_inplace(A, piv):
                 A[k, j] = A[p, j]
                 A[p, j] = t
         inv = 1.0 / A[k, k]
+        pivot_row = A[k]
         for i in range(k + 1, n):
-            A[i, k] *= inv
-            f = A[i, k]
+            row = A[i]
+            row[k] *= inv
+            f = row[k]
             if f != 0.0:
-                for j in range(k + 1, n):
-                    A[i, j] -= f * A[k, j]
+                # unsigned bounds: numba then drops its negative-index wraparound and LLVM
+                # vectorises the update (the same operations on each element: bit-identical)
+                for j in range(np.uint64(k + 1), np.uint64(n)):
+                    row[j] -= f * pivot_row[j]
     return True
 
 
