@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from footwell.experiments.crash import default_pulse
-from footwell.model.assembly import REGIONS, contact_groups
+from footwell.model.assembly import GROUP_DISC_MARGIN_M, REGIONS, contact_group_discs, contact_groups, with_derived_contacts
 from footwell.numerics.contact_loads import contact_loads_grouped, contact_loads_per_point
 from footwell.numerics.rhs import NOUT, evaluate, new_workspace
 from footwell.physics.intrusion import NPOSE, surface_poses
@@ -81,6 +81,44 @@ def test_contact_groups_cover_every_point_once(model):
     # runs are split where a property changes, even for a point subset
     sub = contact_groups(np.array([1, 1, 3, 3, 1, 1]), np.zeros(6, int), np.zeros(6, int), np.ones(6, int), np.array([0, 0, 0, 0, 0, 2]))
     assert sub.tolist() == [[0, 2, 0, 1], [2, 4, 0, 1], [4, 5, 0, 1], [5, 6, 0, 1]]
+
+
+def test_group_discs_hold_their_points(model):
+    A = model.arrays
+    assert A.cp_group_disc.shape == (A.cp_groups.shape[0], 3)
+    for (i0, i1, _, _), (cx, cy, r) in zip(A.cp_groups, A.cp_group_disc):
+        d = np.hypot(A.cp_xy[i0:i1, 0] - cx, A.cp_xy[i0:i1, 1] - cy)
+        assert d.max() <= r - GROUP_DISC_MARGIN_M + 1e-15  # the farthest point is on the disc's rim
+        assert d.max() >= r - GROUP_DISC_MARGIN_M - 1e-15
+    # made again with the points (a moved point moves its group's disc)
+    xy = A.cp_xy.copy()
+    xy[0] += (0.0, -0.5)
+    B = with_derived_contacts(A, cp_xy=xy)
+    np.testing.assert_array_equal(B.cp_group_disc, contact_group_discs(B.cp_groups, xy))
+    assert B.cp_group_disc[0, 2] > A.cp_group_disc[0, 2] + 0.2
+
+
+@pytest.mark.parametrize("intrusion", [False, True])
+def test_group_discs_change_no_bit(model, rng, intrusion):
+    """Passing a group by where its disc clears a surface gives exactly the sums of visiting
+    every point (discs of infinite radius clear nothing), and at these states it does pass
+    groups by (else this would test nothing)."""
+    A = model.arrays
+    never = A._replace(cp_group_disc=np.column_stack([A.cp_group_disc[:, :2], np.full(A.cp_groups.shape[0], np.inf)]))
+    cleared = 0
+    for x in random_states(model, rng, 200):
+        vd, vv = rng.uniform(-0.05, 0.3), rng.uniform(-10.0, 0.0)
+        pose = intruded_poses(A, rng, vd, vv) if intrusion else car_poses(A, vd, vv)
+        for got, ref in zip(loads(contact_loads_grouped, A, x, pose), loads(contact_loads_grouped, never, x, pose)):
+            assert np.array_equal(got, ref)
+        _, _, origin, _, cs, sn = frames_cs(x[:9], x[9:18], A.joint_offset)
+        for g, (i0, _, j0, j1) in enumerate(A.cp_groups):
+            s = A.cp_seg[i0]
+            cx, cy, r = A.cp_group_disc[g]
+            px = origin[s, 0] + cs[s] * cx - sn[s] * cy
+            py = origin[s, 1] + sn[s] * cx + cs[s] * cy
+            cleared += sum((px - pose[j, 0]) * -pose[j, 3] + (py - pose[j, 1]) * pose[j, 2] > r for j in range(j0, j1))
+    assert cleared > 100
 
 
 @pytest.mark.parametrize("intrusion", [False, True])

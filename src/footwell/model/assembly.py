@@ -43,7 +43,8 @@ ModelArrays = namedtuple(
         "pe_terms", "pe_const",
         # contact points
         # (cp_k, cp_c: the linear law's k and c; the knee law's k and lam)
-        "cp_seg", "cp_xy", "cp_law", "cp_region", "cp_surf_lo", "cp_surf_hi", "cp_k", "cp_c", "cp_groups",
+        # (cp_groups, cp_group_disc: derived, contact_groups and contact_group_discs)
+        "cp_seg", "cp_xy", "cp_law", "cp_region", "cp_surf_lo", "cp_surf_hi", "cp_k", "cp_c", "cp_groups", "cp_group_disc",
         "foot_law", "surfaces", "surf_frame", "mu", "v_friction",
         # the corner contact option (contact.corner_contact.enabled) and the concave corners between
         # surfaces (surface_corners): rows [a, b], a's end is b's start; None while the option is
@@ -206,6 +207,28 @@ def contact_groups(cp_seg, cp_law, cp_surf_lo, cp_surf_hi, cp_region) -> np.ndar
     return np.array(rows, dtype=np.int64).reshape(-1, 4)
 
 
+#: how much (m) each group's bounding disc is enlarged beyond its farthest point: far more than
+#: the rounding of a point's distance from a line (about 1e-15 m here), so that a line the disc
+#: clears is cleared by every point of the group as the evaluation computes it
+GROUP_DISC_MARGIN_M = 1e-9
+
+
+def contact_group_discs(cp_groups, cp_xy) -> np.ndarray:
+    """(n_groups, 3) rows [x, y, r]: for each contact group (:func:`contact_groups`), the centre
+    (segment-local, m) of its points' bounding box and the radius (m) of the disc about it that
+    holds all of them, plus GROUP_DISC_MARGIN_M. A surface line that the disc lies in front of
+    by more than r can load none of the group's points, so numerics/contact_loads.py passes the
+    group by for that surface without visiting its points (the same sums to the last bit: each
+    point would have been skipped as not behind the line)."""
+    xy = np.asarray(cp_xy, dtype=np.float64)
+    rows = []
+    for i0, i1, _, _ in np.asarray(cp_groups):
+        pts = xy[i0:i1]
+        centre = 0.5 * (pts.min(axis=0) + pts.max(axis=0))
+        rows.append([centre[0], centre[1], float(np.max(np.hypot(pts[:, 0] - centre[0], pts[:, 1] - centre[1]))) + GROUP_DISC_MARGIN_M])
+    return np.array(rows, dtype=np.float64).reshape(-1, 3)
+
+
 def surface_frames(surfaces: np.ndarray) -> np.ndarray:
     """Unit tangent (x, y) and length (m) of every surface line segment, (n, 3)."""
     d = surfaces[:, 2:4] - surfaces[:, 0:2]
@@ -257,10 +280,11 @@ def corners_of(surfaces: np.ndarray, enabled: bool) -> np.ndarray | None:
 
 def with_derived_contacts(A: ModelArrays, **changes) -> ModelArrays:
     """``A`` with ``changes`` (contact points or surfaces) and its derived fields, the contact
-    groups, the surface frames and (with the corner contact on) the corners, computed again to
+    groups and their bounding discs, the surface frames and (with the corner contact on) the corners, computed again to
     match them."""
     A = A._replace(**changes)
-    return A._replace(cp_groups=contact_groups(A.cp_seg, A.cp_law, A.cp_surf_lo, A.cp_surf_hi, A.cp_region),
+    groups = contact_groups(A.cp_seg, A.cp_law, A.cp_surf_lo, A.cp_surf_hi, A.cp_region)
+    return A._replace(cp_groups=groups, cp_group_disc=contact_group_discs(groups, A.cp_xy),
                       surf_frame=surface_frames(A.surfaces), corners=corners_of(A.surfaces, A.corner_contact),
                       fem_distal_points=femur_distal_points(A.cp_seg, A.cp_xy, A.fem_cut_y))
 
@@ -372,6 +396,7 @@ def assemble(model) -> ModelArrays:
         cp_k=np.array(k, dtype=np.float64),
         cp_c=np.array(cc, dtype=np.float64),
         cp_groups=contact_groups(cp_seg, cp_law, lo, hi, cp_region),
+        cp_group_disc=contact_group_discs(contact_groups(cp_seg, cp_law, lo, hi, cp_region), cp_xy),
         foot_law=np.array([fc["a_N_per_m_b"], fc["b"], fc["c_N"], fc["d"], fc["e"], c["foot_contact_regularisation"]["velocity_m_per_s"]]),
         surfaces=surfaces,
         surf_frame=surface_frames(surfaces),

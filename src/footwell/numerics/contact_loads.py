@@ -39,7 +39,9 @@ Two versions compute the same sums:
   surface's constants taken out of the inner loop, one loop per law, and the linear law
   (``linear_spring_damper`` and ``smooth_coulomb_friction``) written out. Every loop skips an
   unloaded point at once: the seat's loop, without early exits up to session 20, made the
-  evaluation about 10 % dearer along the crashes (docs/performance.md, eighth round). Two
+  evaluation about 10 % dearer along the crashes (docs/performance.md, eighth round). A group
+  whose bounding disc (``m.cp_group_disc``, model.assembly.contact_group_discs) lies in front
+  of a surface's line is passed by for that surface without visiting its points (tenth round). Two
   passes: :func:`segment_loads_grouped` (the segments) and,
   only when there are corners, :func:`corner_loads_grouped` (through
   :func:`corner_loads_if_any`, which numba compiles to nothing for a model without them), so
@@ -246,6 +248,7 @@ def segment_loads_grouped(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, o
     without corners)."""
     frame = m.surf_frame
     groups = m.cp_groups
+    disc = m.cp_group_disc
     fl = m.foot_law
     fa, fb, fc, fd, fe, fv = fl[0], fl[1], fl[2], fl[3], fl[4], fl[5]
     cp_seg = m.cp_seg
@@ -271,14 +274,18 @@ def segment_loads_grouped(m, cs, sn, origin, omega, ovel, pose, seg_f, seg_mo, o
         sfn = 0.0
         smo = 0.0
         deepest = 0.0
+        dcx = c * disc[g, 0] - sg * disc[g, 1]  # the group's bounding disc, relative to the origin
+        dcy = sg * disc[g, 0] + c * disc[g, 1]
         for j in range(groups[g, 2], groups[g, 3]):
             ux = pose[j, 2]
             uy = pose[j, 3]
-            length = frame[j, 2]
             sx = pose[j, 0]
             sy = pose[j, 1]
             nx = -uy
             ny = ux
+            if (ox + dcx - sx) * nx + (oy + dcy - sy) * ny > disc[g, 2]:
+                continue  # the disc, so every point of the group, is in front of this line
+            length = frame[j, 2]
             # the segment origin's velocity relative to the surface's velocity field there, and
             # the segment's angular velocity relative to the surface's
             ws = pose[j, 8]
