@@ -12,7 +12,10 @@ the repeated calls go through the compiled entry point instead
   (paused at the row it has reached, so it returns at once);
 * the output pass on no rows, through the dispatcher and through its compiled entry point;
 * how many calls of each the default MN crash makes (counted by wrapping compiled_entry's
-  callables), and what the difference comes to per crash.
+  callables), and what the difference comes to per crash. The crash is run as the process's
+  first (the remembered entries, kernel_pointers._ENTRIES, emptied): its first call of each
+  kernel is dispatched. Since session 23 a later simulation's first calls, with the same
+  argument types, go through the remembered entry too.
 """
 
 from __future__ import annotations
@@ -71,7 +74,7 @@ def main() -> int:
     }
     for k, v in us.items():
         print(f"  {k:40s} {1e6 * v:6.1f} us per call")
-    # the calls one MN crash makes through the entries (the first call of each loop is dispatched)
+    # the calls one MN crash makes through the entries (the first of the process dispatched)
     calls = {"bdf_resume_kernel": 0, "outputs_into_kernel": 0}
     first = dict(calls)
     real = kp.compiled_entry
@@ -88,10 +91,12 @@ def main() -> int:
         return counted
 
     kp.compiled_entry = counting
+    kp._ENTRIES.clear()
     try:
         simulate(model, sc)
     finally:
         kp.compiled_entry = real
+        kp._ENTRIES.clear()  # not the counting wrappers
     n_bdf, n_out = (first[k] + calls[k] for k in ("bdf_resume_kernel", "outputs_into_kernel"))
     saved_bdf = calls["bdf_resume_kernel"] * (us["BDF kernel, integrators.bdf_resume"] - us["BDF kernel, compiled entry"])
     saved_out = calls["outputs_into_kernel"] * (us["output pass, numba's dispatch"] - us["output pass, compiled entry"])

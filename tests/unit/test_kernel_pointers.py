@@ -103,8 +103,9 @@ def test_compiled_entry_is_the_specialisation_the_dispatcher_ran(model, crash):
 
 
 def test_the_integrator_and_the_output_pass_skip_numbas_dispatch_after_their_first_call(model, crash, monkeypatch):
-    """A crash with the output pipeline calls the BDF kernel and the output pass through numba's
-    dispatch once each per phase and pipeline (the first call compiles or loads them) and their
+    """A crash with the output pipeline, as the process's first (no remembered entries), calls the
+    BDF kernel and the output pass through numba's dispatch once each (the first call compiles or
+    loads them; the phase after the impact finds the entry the first phase used) and their
     compiled entries after that; the results are those of a run that always dispatches."""
     import footwell.numerics.kernel_pointers as kpm
     from footwell.simulation import SolverOptions
@@ -119,10 +120,15 @@ def test_the_integrator_and_the_output_pass_skip_numbas_dispatch_after_their_fir
 
     real = kpm.compiled_entry
     monkeypatch.setattr(kpm, "compiled_entry", counted)
+    monkeypatch.setattr(kpm, "_ENTRIES", {})
     assert simulate(model, sc).stats == fast.stats
-    assert found.count("bdf_resume_kernel") == 2  # before and after the impact
-    assert found.count("outputs_into_kernel") >= 1
+    assert found.count("bdf_resume_kernel") == 1  # before the impact; after it, the same entry
+    assert found.count("outputs_into_kernel") == 1
+    found.clear()
+    again = simulate(model, sc)  # a later simulation: no dispatch at all
+    assert found == [] and np.array_equal(again.x, fast.x)
     monkeypatch.setattr(kpm, "compiled_entry", lambda dispatcher, args: dispatcher)  # always through the dispatch
+    monkeypatch.setattr(kpm, "_ENTRIES", {})
     slow = simulate(model, sc)
     assert np.array_equal(slow.x, fast.x)
     for name in fast.outputs:
@@ -148,3 +154,30 @@ def test_a_repeated_call_dispatches_again_when_a_checked_argument_changes_type()
     assert call(np.arange(4), 2.0) == 12.0  # int64: dispatched again, which compiles it
     assert call._entry is not first and call._entry[1] is entry_of(np.arange(4), 2.0)
     assert len(total.overloads) == 2
+
+
+def test_a_new_repeated_call_finds_the_entry_of_an_earlier_one():
+    """The next simulation's RepeatedCall, with arguments of the same types, goes to the compiled
+    entry at once; arguments of other types are dispatched (and compiled) as usual."""
+
+    @numba.njit
+    def scaled(x, k):
+        return x.sum() * k
+
+    class Counted:
+        def __init__(self, dispatcher):
+            self.dispatcher, self.calls = dispatcher, 0
+
+        def __call__(self, *args):
+            self.calls += 1
+            return self.dispatcher(*args)
+
+        @property
+        def overloads(self):
+            return self.dispatcher.overloads
+
+    d = Counted(scaled)
+    assert kp.RepeatedCall(d)(np.arange(3.0), 2.0) == 6.0 and d.calls == 1
+    assert kp.RepeatedCall(d)(np.arange(5.0), 1.0) == 10.0 and d.calls == 1  # found, not dispatched
+    assert kp.RepeatedCall(d)(np.arange(3), 2.0) == 6.0 and d.calls == 2  # int64: another key
+    assert kp.RepeatedCall(d)(np.arange(3), 3.0) == 9.0 and d.calls == 2

@@ -245,14 +245,33 @@ def compiled_entry(dispatcher, args):
 
 
 
+def _entry_key(dispatcher, args):
+    """A key of the compiled specialisation ``dispatcher(*args)`` runs: the dispatcher and the
+    arguments' numba type fingerprints (numba's dispatchers key their own type cache by them;
+    a pointer argument by its interned function type), about 5 us for the BDF kernel's
+    arguments where hashing their numba types takes about 50 us. None where an argument has no
+    fingerprint."""
+    try:
+        return (id(dispatcher),) + tuple(id(a.function_type) if type(a) is KernelPointer else compute_fingerprint(a) for a in args)
+    except (TypeError, ValueError, NotImplementedError):
+        return None
+
+
+#: compiled entries by :func:`_entry_key`, so that a new simulation's first call of a kernel
+#: skips numba's dispatch and the look-up of its entry too (a handful of keys per process)
+_ENTRIES: dict = {}
+
+
 class RepeatedCall:
     """Calls of one kernel that a simulation makes again and again with arguments of the same
     types (the BDF kernel between its hand-overs to the output pipeline, the output pass on each
-    hand-over): the first through numba's dispatch, which compiles or loads the kernel, the
-    next through the compiled entry it used (:func:`compiled_entry`). The arguments at the
-    positions ``checked``, new objects from call to call, have their numba type fingerprints
-    (computed in C, about 0.3 us an array) compared with the first call's, and a change goes
-    through the dispatch again; the others must keep their types. Threads may share one."""
+    hand-over). The first call of the process for these argument types goes through numba's
+    dispatch, which compiles or loads the kernel; every later one, in this simulation or the
+    next, through the compiled entry it used (:func:`compiled_entry`, remembered by
+    :func:`_entry_key`). The arguments at the positions ``checked``, new objects from call to
+    call, have their numba type fingerprints (computed in C, about 0.3 us an array) compared
+    with the first call's, and a change is looked up again; the others must keep their types.
+    Threads may share one."""
 
     def __init__(self, dispatcher, checked: tuple = ()):
         self.dispatcher = dispatcher
@@ -264,6 +283,16 @@ class RepeatedCall:
         hit = self._entry
         if hit is not None and hit[0] == kinds:
             return hit[1](*args)
+        key = _entry_key(self.dispatcher, args)
+        entry = None if key is None else _ENTRIES.get(key)
+        if entry is not None:
+            self._entry = (kinds, entry)
+            return entry(*args)
         result = self.dispatcher(*args)
-        self._entry = (kinds, compiled_entry(self.dispatcher, args))
+        entry = compiled_entry(self.dispatcher, args)
+        if key is not None and entry is not self.dispatcher:
+            if len(_ENTRIES) >= 64:
+                _ENTRIES.clear()
+            _ENTRIES[key] = entry
+        self._entry = (kinds, entry)
         return result
