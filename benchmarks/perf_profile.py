@@ -11,9 +11,14 @@ perf once it is ready, so that the compilation is not in the profile:
     NUMBA_CACHE_DIR=$(mktemp -d) FOOTWELL_COMPILE_AHEAD=0 python benchmarks/perf_profile.py --runs 600 &
     perf record -F 4000 -p <pid> -o perf.data -- sleep 10     # after READY <pid>
     perf report -i perf.data --no-children --sort sym         # or --sort dso
+    perf script -i perf.data -F tid,ip,sym | awk -v tid=<pid> '$1 == tid {n++; c[$3]++}
+        END {for (k in c) printf "%6.2f%% %s\n", 100 * c[k] / n, k}' | sort -rn | head   # the main thread alone
 
 Both threads of a crash simulation are in the profile (the integration and the outputs at the
-samples, simulation.OutputPipeline). Linux only; a diagnostic, not a benchmark.
+samples, simulation.OutputPipeline, whose thread is a new one in every simulation; the
+integration runs in the process's main thread, whose id is the pid). ``--run braking``
+profiles the 4 s braking simulation at the braking optimum instead. Linux only; a diagnostic,
+not a benchmark.
 """
 
 from __future__ import annotations
