@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from footwell.experiments.crash import default_pulse
-from footwell.model.assembly import GROUP_DISC_MARGIN_M, REGIONS, contact_group_discs, contact_groups, with_derived_contacts
-from footwell.numerics.contact_loads import contact_loads_grouped, contact_loads_per_point
+from footwell.model.assembly import GROUP_DISC_MARGIN_M, REGIONS, contact_group_discs, contact_groups, femur_distal_discs, with_derived_contacts
+from footwell.numerics.contact_loads import contact_force_distal_of, contact_loads_grouped, contact_loads_per_point
 from footwell.numerics.rhs import NOUT, evaluate, new_workspace
 from footwell.physics.intrusion import NPOSE, surface_poses
 from footwell.physics.skeleton_gait2d import frames_cs
@@ -119,6 +119,62 @@ def test_group_discs_change_no_bit(model, rng, intrusion):
             py = origin[s, 1] + sn[s] * cx + cs[s] * cy
             cleared += sum((px - pose[j, 0]) * -pose[j, 3] + (py - pose[j, 1]) * pose[j, 2] > r for j in range(j0, j1))
     assert cleared > 100
+
+
+def test_femur_distal_discs_hold_their_points_and_name_their_surfaces(model):
+    A = model.arrays
+    for leg, thigh in enumerate((1, 4)):
+        idx = [i for i in A.fem_distal_points if A.cp_seg[i] == thigh]
+        assert idx
+        cx, cy, r = A.fem_distal_disc[leg]
+        d = np.hypot(A.cp_xy[idx, 0] - cx, A.cp_xy[idx, 1] - cy)
+        assert abs(d.max() - (r - GROUP_DISC_MARGIN_M)) <= 1e-15
+        lo, hi = A.fem_distal_surfaces[leg]
+        assert lo == min(A.cp_surf_lo[idx]) and hi == max(A.cp_surf_hi[idx])
+    # a thigh without distal points: no surfaces, so nothing to visit
+    discs, surfaces = femur_distal_discs(A.cp_seg, A.cp_xy, A.cp_surf_lo, A.cp_surf_hi, [i for i in A.fem_distal_points if A.cp_seg[i] == 1])
+    assert surfaces[1].tolist() == [0, 0] and discs[1].tolist() == [0.0, 0.0, 0.0]
+
+
+@pytest.mark.parametrize("intrusion", [False, True])
+def test_femur_distal_discs_change_no_bit(model, rng, intrusion):
+    """The femur output's contact sum is the same, bit for bit, with discs that never clear, and
+    at these states the discs do clear (else this would test nothing)."""
+    A = model.arrays
+    never = A._replace(fem_distal_disc=np.column_stack([A.fem_distal_disc[:, :2], np.full(2, np.inf)]))
+    cleared = loaded = straddled_loaded = 0
+    for x in random_states(model, rng, 300):
+        vd, vv = rng.uniform(-0.05, 0.3), rng.uniform(-10.0, 0.0)
+        pose = intruded_poses(A, rng, vd, vv) if intrusion else car_poses(A, vd, vv)
+        _, omega, origin, ovel, cs, sn = frames_cs(x[:9], x[9:18], A.joint_offset)
+        for thigh in (1, 4):
+            got = contact_force_distal_of(A, thigh, cs, sn, origin, omega, ovel, pose)
+            ref = contact_force_distal_of(never, thigh, cs, sn, origin, omega, ovel, pose)
+            assert got == ref
+            k = (thigh - 1) // 3
+            cx, cy, r = A.fem_distal_disc[k]
+            px = origin[thigh, 0] + cs[thigh] * cx - sn[thigh] * cy
+            py = origin[thigh, 1] + sn[thigh] * cx + cs[thigh] * cy
+            lo, hi = A.fem_distal_surfaces[k]
+            cleared += all((px - pose[j, 0]) * -pose[j, 3] + (py - pose[j, 1]) * pose[j, 2] > r for j in range(lo, hi))
+            loaded += ref != (0.0, 0.0)
+            # a seat line 5 mm in front of one distal point, facing roughly the disc's centre:
+            # the point is behind it while the centre may lie in front of it (by up to r)
+            idx = [i for i in A.fem_distal_points if A.cp_seg[i] == thigh]
+            i = idx[rng.integers(len(idx))]
+            qx = origin[thigh, 0] + cs[thigh] * A.cp_xy[i, 0] - sn[thigh] * A.cp_xy[i, 1]
+            qy = origin[thigh, 1] + sn[thigh] * A.cp_xy[i, 0] + cs[thigh] * A.cp_xy[i, 1]
+            a = np.arctan2(py - qy, px - qx) + rng.uniform(-1.0, 1.0)
+            nx, ny = np.cos(a), np.sin(a)
+            straddled = pose.copy()
+            half = 0.5 * A.surf_frame[lo, 2]
+            sx, sy = qx + 5e-3 * nx - half * ny, qy + 5e-3 * ny + half * nx  # start: along = half at the point
+            straddled[lo, :] = [sx, sy, ny, -nx, sx, sy, 0.0, 0.0, 0.0]  # tangent u with n = (-u_y, u_x)
+            got = contact_force_distal_of(A, thigh, cs, sn, origin, omega, ovel, straddled)
+            ref = contact_force_distal_of(never, thigh, cs, sn, origin, omega, ovel, straddled)
+            assert got == ref
+            straddled_loaded += ref != (0.0, 0.0)
+    assert cleared > 50 and loaded > 50 and straddled_loaded > 300
 
 
 @pytest.mark.parametrize("intrusion", [False, True])

@@ -55,8 +55,10 @@ ModelArrays = namedtuple(
         "belt_anchor", "belt_attach", "belt_strain_at_ref", "belt_ref_force",
         # femur load cell (knee file): the cut's local y on the thigh, the mass distal of it on the
         # thigh and that part's centre of mass (local y), muscles crossing the cut (6, 1 or 0), and
-        # the contact points on either thigh distal of the cut (indices, ascending; derived)
-        "fem_cut_y", "fem_distal_mass", "fem_distal_com_y", "fem_spanning", "fem_distal_points",
+        # the contact points on either thigh distal of the cut (indices, ascending; derived), and
+        # per thigh their bounding disc and the surfaces they may touch (derived, femur_distal_discs)
+        "fem_cut_y", "fem_distal_mass", "fem_distal_com_y", "fem_spanning", "fem_distal_points", "fem_distal_disc",
+        "fem_distal_surfaces",
         # toepan and floorpan intrusion (intrusion file): the pivots (2, 2) of their rotation, in
         # the vehicle frame at rest (physics/intrusion.py); used only with an intrusion table
         "intr_pivot",
@@ -272,6 +274,30 @@ def femur_distal_points(cp_seg, cp_xy, cut_y: float) -> np.ndarray:
     return np.flatnonzero(np.isin(np.asarray(cp_seg), thighs) & (np.asarray(cp_xy)[:, 1] < cut_y)).astype(np.int64)
 
 
+def femur_distal_discs(cp_seg, cp_xy, cp_surf_lo, cp_surf_hi, distal_points) -> tuple[np.ndarray, np.ndarray]:
+    """Per thigh (row 0 the right, segment 1; row 1 the left, segment 4): the bounding disc
+    [x, y, r] (segment-local, m; r enlarged by GROUP_DISC_MARGIN_M, as for
+    :func:`contact_group_discs`) of its points in ``distal_points`` (:func:`femur_distal_points`),
+    (2, 3) float64, and the range [lo, hi) of every surface any of them may touch, (2, 2) int64
+    ([0, 0) for a thigh without such points). Where the disc lies in front of each of those
+    surfaces by more than r, none of the points is loaded, corners included (a corner needs a
+    point behind both its lines), and the femur output passes them by
+    (numerics/contact_loads.contact_force_distal_of)."""
+    seg = np.asarray(cp_seg)
+    xy = np.asarray(cp_xy, dtype=np.float64)
+    discs = np.zeros((2, 3))
+    surfaces = np.zeros((2, 2), dtype=np.int64)
+    for leg, thigh in enumerate((1, 4)):
+        idx = [i for i in distal_points if seg[i] == thigh]
+        if not idx:
+            continue
+        pts = xy[idx]
+        centre = 0.5 * (pts.min(axis=0) + pts.max(axis=0))
+        discs[leg] = [centre[0], centre[1], float(np.max(np.hypot(pts[:, 0] - centre[0], pts[:, 1] - centre[1]))) + GROUP_DISC_MARGIN_M]
+        surfaces[leg] = [min(int(cp_surf_lo[i]) for i in idx), max(int(cp_surf_hi[i]) for i in idx)]
+    return discs, surfaces
+
+
 def corners_of(surfaces: np.ndarray, enabled: bool) -> np.ndarray | None:
     """The corners that load points: :func:`surface_corners` with the option on (possibly none,
     (0, 2)), None with it off."""
@@ -284,9 +310,11 @@ def with_derived_contacts(A: ModelArrays, **changes) -> ModelArrays:
     match them."""
     A = A._replace(**changes)
     groups = contact_groups(A.cp_seg, A.cp_law, A.cp_surf_lo, A.cp_surf_hi, A.cp_region)
+    distal = femur_distal_points(A.cp_seg, A.cp_xy, A.fem_cut_y)
+    discs, surfaces = femur_distal_discs(A.cp_seg, A.cp_xy, A.cp_surf_lo, A.cp_surf_hi, distal)
     return A._replace(cp_groups=groups, cp_group_disc=contact_group_discs(groups, A.cp_xy),
                       surf_frame=surface_frames(A.surfaces), corners=corners_of(A.surfaces, A.corner_contact),
-                      fem_distal_points=femur_distal_points(A.cp_seg, A.cp_xy, A.fem_cut_y))
+                      fem_distal_points=distal, fem_distal_disc=discs, fem_distal_surfaces=surfaces)
 
 
 def assemble(model) -> ModelArrays:
@@ -364,6 +392,9 @@ def assemble(model) -> ModelArrays:
     fc = c["foot_contact"]
     pe_terms, pe_const = pack_terms(p["passive"])
     belts = c["belts"]
+    groups = contact_groups(cp_seg, cp_law, lo, hi, cp_region)
+    distal = femur_distal_points(cp_seg, cp_xy, -cut * lt)
+    fem_discs, fem_surfaces = femur_distal_discs(cp_seg, cp_xy, lo, hi, distal)
     return ModelArrays(
         seg_mass=seg_mass,
         seg_inertia=seg_inertia,
@@ -395,8 +426,8 @@ def assemble(model) -> ModelArrays:
         cp_surf_hi=np.array(hi, dtype=np.int64),
         cp_k=np.array(k, dtype=np.float64),
         cp_c=np.array(cc, dtype=np.float64),
-        cp_groups=contact_groups(cp_seg, cp_law, lo, hi, cp_region),
-        cp_group_disc=contact_group_discs(contact_groups(cp_seg, cp_law, lo, hi, cp_region), cp_xy),
+        cp_groups=groups,
+        cp_group_disc=contact_group_discs(groups, cp_xy),
         foot_law=np.array([fc["a_N_per_m_b"], fc["b"], fc["c_N"], fc["d"], fc["e"], c["foot_contact_regularisation"]["velocity_m_per_s"]]),
         surfaces=surfaces,
         surf_frame=surface_frames(surfaces),
@@ -412,7 +443,9 @@ def assemble(model) -> ModelArrays:
         fem_distal_mass=float(f_mass * seg["thigh"]["mass_kg"]),
         fem_distal_com_y=float(-f_com * lt),
         fem_spanning=np.array([1.0 if name in FEMUR_SPANNING_MUSCLES else 0.0 for name in MUSCLE_NAMES]),
-        fem_distal_points=femur_distal_points(cp_seg, cp_xy, -cut * lt),
+        fem_distal_points=distal,
+        fem_distal_disc=fem_discs,
+        fem_distal_surfaces=fem_surfaces,
         intr_pivot=pivots(p, surfaces),
         pelvis_xy=pelvis_xy,
     )

@@ -437,9 +437,22 @@ def contact_force_distal_of(m, s, cs, sn, origin, omega, ovel, pose):
     cell's cut (``m.fem_distal_points``: local y below m.fem_cut_y; the thigh's y runs from 0 at
     the hip to minus its length at the knee), in the order of their indices. The same laws and
     friction as :func:`contact_loads_per_point`, point by point, corners included. Used for the
-    femur load cell's output only (the state derivative does not call it)."""
+    femur load cell's output only (the state derivative does not call it). Where the points'
+    bounding disc (``m.fem_distal_disc``) lies in front of every surface they may touch, none is
+    loaded and the sum is (0, 0) without visiting them, as each would have added nothing."""
     cp_seg = m.cp_seg
     cp_xy = m.cp_xy
+    k = (s - 1) // 3  # the thigh's row: 0 right (segment 1), 1 left (segment 4)
+    disc = m.fem_distal_disc
+    dx = origin[s, 0] + cs[s] * disc[k, 0] - sn[s] * disc[k, 1]
+    dy = origin[s, 1] + sn[s] * disc[k, 0] + cs[s] * disc[k, 1]
+    clear = True
+    for j in range(m.fem_distal_surfaces[k, 0], m.fem_distal_surfaces[k, 1]):
+        if (dx - pose[j, 0]) * -pose[j, 3] + (dy - pose[j, 1]) * pose[j, 2] <= disc[k, 2]:
+            clear = False
+            break
+    if clear:
+        return 0.0, 0.0
     fx_sum = 0.0
     fy_sum = 0.0
     for i in m.fem_distal_points:
