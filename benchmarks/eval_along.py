@@ -3,7 +3,8 @@
 ``benchmarks/run.py``'s ``rhs_eval_us`` times one state (MN, 50 ms after the impact); this
 times the evaluation at every 25th output sample of the default MN and MX crashes (121 states
 each, the contacts loaded and unloaded as they come), in a compiled loop, and prints the mean
-cost per evaluation (fastest of ``--rounds`` rounds). ``--save`` stores the derivatives at those
+cost per evaluation (fastest of ``--rounds`` rounds); ``--outputs`` also times one output row
+(the output pass, femur load cells included). ``--save`` stores the derivatives at those
 states; ``--compare`` checks them against a stored file bit for bit, so that a change meant to be
 bit-identical can be timed and checked in one go, e.g. against another checkout:
 
@@ -45,12 +46,27 @@ def _loop(reps, ts, xs, A, inp, dxs):
         dxs[k] = dx
 
 
+def _row_us(t, x, A, inp, rounds=30):
+    from footwell.numerics.rhs import outputs_along
+
+    outputs_along(t, x, A, inp)
+    best = np.inf
+    for _ in range(rounds):
+        t0 = time.perf_counter()
+        outputs_along(t, x, A, inp)
+        best = min(best, time.perf_counter() - t0)
+    return 1e6 * best / t.size
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--rounds", type=int, default=5)
     ap.add_argument("--reps", type=int, default=100, help="loops over the states per round")
     ap.add_argument("--save", metavar="F.npz")
     ap.add_argument("--compare", metavar="F.npz")
+    ap.add_argument("--outputs", action="store_true",
+                    help="also one output row's cost (numerics.rhs.outputs_along, the output pass of the pipeline) over all of the "
+                         "crash's rows and over those after 150 ms (the ones left queued at its end), fastest of 30")
     args = ap.parse_args(argv)
     model = load_model()
     opt = optimise_gradient(model, BrakingTargets(), start=GRADIENT_START)
@@ -72,6 +88,10 @@ def main(argv=None) -> int:
         us[name] = 1e6 * min(times) / (args.reps * ts.size)
         derivatives[name] = dxs
         print(f"{name}: {us[name]:.3f} us per evaluation over {ts.size} states (fastest of {args.rounds} rounds)")
+        if args.outputs:
+            late = r.t >= 0.15
+            print(f"{name}: one output row {_row_us(r.t, r.x, model.arrays, inp):.3f} us over all {r.t.size} rows, "
+                  f"{_row_us(r.t[late], r.x[late], model.arrays, inp):.3f} us over the {int(late.sum())} after 150 ms")
     if args.save:
         np.savez(args.save, **derivatives)
     if args.compare:
