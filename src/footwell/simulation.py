@@ -414,7 +414,8 @@ def _check_ce_lengths(model, t_s, x_s, code, t_last, failure_var, message):
     lce = x_s[:, 2 * NQ :]
     notes = []
     cut = t_s.size
-    bad = np.flatnonzero((lce <= 0.0).any(axis=1))
+    shortest = float(lce.min()) if lce.size else math.inf  # one pass; the searches below only when needed
+    bad = np.flatnonzero((lce <= 0.0).any(axis=1)) if shortest <= 0.0 else np.zeros(0, int)
     if bad.size:
         i = int(bad[0])
         k = int(np.argmax(lce[i] <= 0.0))
@@ -423,7 +424,7 @@ def _check_ce_lengths(model, t_s, x_s, code, t_last, failure_var, message):
         message = (f"{MUSCLE_NAMES[k]} CE length reached {lce[i, k]:.4g} L_CEopt at t = {t_last:.6f} s: a fibre cannot shorten to zero "
                    "length (the zero-length floor muscles.force_length.zero_length_taper_lceopt is off)")
     for k, name in enumerate(MUSCLE_NAMES):
-        below = np.flatnonzero(lce[:cut, k] < taper) if taper > 0 else np.zeros(0, int)
+        below = np.flatnonzero(lce[:cut, k] < taper) if taper > 0 and shortest < taper else np.zeros(0, int)
         if below.size:
             j = int(np.argmin(lce[:cut, k]))
             notes.append(f"{name} CE below the zero-length floor's taper ({taper:g} L_CEopt) from t = {t_s[below[0]]:.4f} s, "
