@@ -246,13 +246,13 @@ def compiled_entry(dispatcher, args):
 
 
 def _entry_key(dispatcher, args):
-    """A key of the compiled specialisation ``dispatcher(*args)`` runs: the dispatcher and the
-    arguments' numba type fingerprints (numba's dispatchers key their own type cache by them;
-    a pointer argument by its interned function type), about 5 us for the BDF kernel's
-    arguments where hashing their numba types takes about 50 us. None where an argument has no
-    fingerprint."""
+    """A key of the compiled specialisation ``dispatcher(*args)`` runs: the dispatcher itself and
+    the arguments' numba type fingerprints (numba's dispatchers key their own type cache by
+    them), a pointer argument by the pointer itself (one per model and input type; the key holds
+    the objects, so no id is reused). About 5 us for the BDF kernel's arguments, where hashing
+    their numba types takes about 50 us. None where an argument has no fingerprint."""
     try:
-        return (id(dispatcher),) + tuple(id(a.function_type) if type(a) is KernelPointer else compute_fingerprint(a) for a in args)
+        return (dispatcher,) + tuple(a if type(a) is KernelPointer else compute_fingerprint(a) for a in args)
     except (TypeError, ValueError, NotImplementedError):
         return None
 
