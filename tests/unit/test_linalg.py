@@ -126,32 +126,29 @@ def _scipy_change_d(D, order, factor):
 
 
 def _change_d_reference(D, order, factor):
-    """The kernel's arithmetic one element at a time: R and U built row by row, RU by sums in
-    order, each new D[j, c] summed from 0.0 over i = 0, 1, ..., order."""
+    """The kernel's arithmetic in its stated order, written with numpy's elementwise operations
+    (each one rounding as the kernel's scalar one): R and U built row from row, RU summed from
+    0.0 over l = 0, 1, ..., order, and each new D[j, c] summed from 0.0 over i = 0, 1, ..., order,
+    one column of D at a time (the order before the kernel went row by row)."""
     k = order + 1
+    cols = np.arange(1, k, dtype=np.float64)
     mats = []
     for f in (factor, 1.0):
         M = np.zeros((k, k))
         M[0, :] = 1.0
         for i in range(1, k):
-            for j in range(1, k):
-                M[i, j] = M[i - 1, j] * (i - 1 - f * j) / i
+            M[i, 1:] = M[i - 1, 1:] * (i - 1 - f * cols) / i
         mats.append(M)
     R, U = mats
     RU = np.zeros((k, k))
-    for i in range(k):
-        for j in range(k):
-            acc = 0.0
-            for l in range(k):
-                acc += R[i, l] * U[l, j]
-            RU[i, j] = acc
+    for l in range(k):
+        RU = RU + np.outer(R[:, l], U[l, :])
     out = D.copy()
     for c in range(D.shape[1]):
-        for j in range(k):
-            acc = 0.0
-            for i in range(k):
-                acc += RU[i, j] * D[i, c]
-            out[j, c] = acc
+        acc = np.zeros(k)
+        for i in range(k):
+            acc = acc + RU[i, :] * D[i, c]
+        out[:k, c] = acc
     return out
 
 
