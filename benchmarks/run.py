@@ -210,6 +210,18 @@ def run_cli(args, cache_dir, out_dir):
     return wall, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0
 
 
+def _cpu_model() -> str:
+    """The CPU's model name (Linux: /proc/cpuinfo), for telling hosts apart: the machine behind
+    this project changes between sessions, and its speed with it (performance.md, eleventh round)."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--json", metavar="FILE", help="write the figures as JSON")
@@ -288,7 +300,7 @@ def main(argv=None):
             res["peak_rss_mb"] = rss
     if not args.skip_studies:
         res.update(study_benchmarks(args.samples))
-    res["machine"] = {"python": platform.python_version(), "cpus": os.cpu_count(), "platform": platform.platform()}
+    res["machine"] = {"python": platform.python_version(), "cpus": os.cpu_count(), "platform": platform.platform(), "cpu": _cpu_model()}
     res["solvers"] = {
         "crash": {"method": CRASH_SOLVER.method, "pre_impact_method": CRASH_SOLVER.pre_impact_method, "rtol": CRASH_SOLVER.rtol, "atol": CRASH_SOLVER.atol, "max_step_s": CRASH_SOLVER.max_step_s,
                   "output_interval_s": CRASH_SOLVER.output_interval_s},
