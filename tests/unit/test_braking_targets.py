@@ -140,3 +140,24 @@ def test_the_warm_start_and_its_fallbacks_share_and_count_their_simulations(mode
         braking.simulate_braking = orig
     assert rec.success and rec.message.startswith("warm active set (vasti, gastrocnemius) failed: KKT")
     assert rec.evaluations == len(calls) and len(set(calls)) == len(calls)  # nothing simulated twice
+
+
+def test_an_optimum_reports_the_activations_its_braking_simulation_ran_with(model):
+    """Both routes report the activations their braking was simulated with (the iterate
+    clipped and rounded to 12 decimals, the evaluator's key), not the optimiser's own last
+    digits, which differ from one CPU or library build to another: the crashes start from that
+    simulation's end state with those very activations, and simulating them again gives that
+    end state bit for bit."""
+    from footwell.experiments.braking import BRAKING_SOLVER, optimise_active_set, simulate_braking
+    from footwell.experiments.run_scenario import braking_optimum
+    from footwell.simulation import design_state
+
+    cold = braking_optimum(model)
+    warm = optimise_active_set(model.with_overrides(INTERIOR), T, cold.activations)
+    assert warm is not None
+    for o in (cold, warm):
+        a = np.array(list(o.activations.values()))
+        assert np.array_equal(a, o.evaluation.activations), o.route
+        assert np.array_equal(a, np.round(a, 12)), o.route
+    again = simulate_braking(model, np.array(list(cold.activations.values())), design_state(model), T, BRAKING_SOLVER)
+    assert np.array_equal(again.end_state, cold.evaluation.end_state)

@@ -149,8 +149,21 @@ class BrakingOptimum:
         }
 
 
+def simulated_activations(evaluation: BrakingEvaluation) -> dict:
+    """The activations by muscle name that ``evaluation``'s braking simulation ran with: an
+    optimum reports these, not the optimiser's iterate. The evaluator simulates each iterate
+    rounded to 12 decimals (its cache key), so the reported optimum is the one whose braking was
+    checked and whose end state the crashes start from. The iterate's own last digits depend on
+    the CPU and the libraries' builds (another machine's SLSQP gave a hamstrings activation of
+    1.7e-16 instead of 5.1e-16), and the crashes amplify them to about 1e-4 in MN's F_RF; the
+    rounded values are the same wherever the optimisers agree to 12 decimals, and the compiled
+    simulations give the same bits on another CPU (docs/reproduction.md, section 7)."""
+    return dict(zip(MUSCLE_NAMES, map(float, evaluation.activations)))
+
+
 class _Evaluator:
-    """Caches braking simulations by activation vector and counts them."""
+    """Caches braking simulations by activation vector and counts them. Each vector is
+    clipped to [0, 1] and rounded to 12 decimals (the cache key), and that is what is simulated."""
 
     def __init__(self, model, x0, targets, solver, threads: int, cache: dict | None = None):
         self.model, self.x0, self.targets, self.solver = model, x0, targets, solver
@@ -262,7 +275,7 @@ def optimise_gradient(model, targets: BrakingTargets = BrakingTargets(), x0=None
     msg = ("SLSQP: stopped, the best feasible sum of activations improved by less than "
            f"{stall_tol:g} over {stall_iterations} iterations") if stalled else f"SLSQP: {r.message}"
     msg += "" if ok else "; constraints not met within tolerance"
-    return BrakingOptimum("gradient", dict(zip(MUSCLE_NAMES, map(float, a))), best_ev, ev.count, time.perf_counter() - t0,
+    return BrakingOptimum("gradient", simulated_activations(best_ev), best_ev, ev.count, time.perf_counter() - t0,
                           bool(ok), msg, None, x0)
 
 
@@ -333,7 +346,7 @@ def optimise_active_set(model, targets: BrakingTargets, neighbour: dict, x0=None
             if why is None:
                 src = "a neighbour's optimum" if k == 0 else f"neighbour {k + 1}'s optimum"
                 msg = f"active-set Newton from {src} ({names}); KKT conditions hold"
-                return BrakingOptimum("active set", dict(zip(MUSCLE_NAMES, map(float, a))), e, ev.count, time.perf_counter() - t0, True, msg,
+                return BrakingOptimum("active set", simulated_activations(e), e, ev.count, time.perf_counter() - t0, True, msg,
                                       None, x0)
             if reasons is not None:
                 reasons.append(f"warm active set ({names}) failed: {why}")
