@@ -1,6 +1,9 @@
 """What a looser tolerance on the left leg's joint velocities would buy: `python benchmarks/left_leg_tolerance.py
 [--crash-factor 10 30 100] [--braking-atol 3e-7 3e-6 1e-5] [--wide]`.
 
+Since session 25 the crashes' factor is the solver option ``atol_velocity_left_leg`` (factor x
+CRASH_SOLVER's 3e-6 rad/s); the braking's left-leg tolerance is still patched in here.
+
 In the crashes the left (non-braking) leg's ankle and knee angular velocities hold most of the
 BDF's error tests (`python benchmarks/error_shares.py MN`), and in the braking's settling they
 share it with the right leg's. This scan, for the three cases of benchmarks/tolerance_scan.py
@@ -17,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -38,18 +42,17 @@ LEFT = ("F_RF_l_N", "F_AJ_l_N")
 LEFT_LEG_VELOCITIES = [STATE_NAMES.index(n) for n in ("qd_hip_l", "qd_knee_l", "qd_ankle_l")]
 
 _default_atol_vector = simulation.SolverOptions.atol_vector
-_setting = {"crash_factor": 1.0, "braking_atol": None}
+_setting = {"braking_atol": None}
 
 
 def _atol_vector(self):
-    """SolverOptions.atol_vector with the left leg's velocity tolerance of this scan: the braking
-    (no velocity atol of its own) gets ``braking_atol`` scaled with its rtol, a crash its own
-    times ``crash_factor`` (so that tightened settings stay tightened)."""
+    """SolverOptions.atol_vector with the braking's left-leg velocity tolerance of this scan
+    (the braking has no velocity atol of its own): ``braking_atol`` scaled with its rtol, so that
+    tightened settings stay tightened. The crashes use the solver option
+    ``atol_velocity_left_leg`` itself."""
     a = _default_atol_vector(self)
     if self.atol_velocity is None and _setting["braking_atol"] is not None:
         a[LEFT_LEG_VELOCITIES] = _setting["braking_atol"] * self.rtol / BRAKING_SOLVER.rtol
-    elif self.atol_velocity is not None:
-        a[LEFT_LEG_VELOCITIES] *= _setting["crash_factor"]
     return a
 
 
@@ -80,14 +83,15 @@ def main(argv=None) -> int:
     for label, overrides, act in WIDE_CASES if args.wide else CASES:
         model = load_model(overrides=overrides)
         a = np.array([act.get(n, 0.0) for n in MUSCLE_NAMES])
-        _setting.update(crash_factor=1.0, braking_atol=None)
+        _setting.update(braking_atol=None)
         tight_end = simulate_braking(model, a, design_state(model), BrakingTargets(), BRAKING_SOLVER.tightened(100)).end_state
         tight = crash_scenarios(model, tight_end, act, solver=CRASH_SOLVER.tightened(100))
         ref = {n: _peaks(model, tight[n])[0] for n in ("NM", "MN", "MX")}
         for factor, batol in variants:
-            _setting.update(crash_factor=factor, braking_atol=batol)
+            _setting.update(braking_atol=batol)
             end = simulate_braking(model, a, design_state(model), BrakingTargets(), BRAKING_SOLVER).end_state
-            scenarios = crash_scenarios(model, end, act, solver=CRASH_SOLVER)
+            left = None if factor == 1.0 else factor * CRASH_SOLVER.atol_velocity
+            scenarios = crash_scenarios(model, end, act, solver=replace(CRASH_SOLVER, atol_velocity_left_leg=left))
             cells = []
             for name in ("NM", "MN", "MX"):
                 p, nfev = _peaks(model, scenarios[name])

@@ -51,6 +51,11 @@ class SolverOptions:
     atol: float = 1e-8
     #: absolute tolerance of the velocities (None: atol); see CRASH_SOLVER for why it may be looser
     atol_velocity: float | None = None
+    #: absolute tolerance (rad/s) of the left (non-braking) leg's hip, knee and ankle angular
+    #: velocities alone (None: as the other velocities). Not in the paper and off by default: a
+    #: looser one saves crash evaluations but leaves the left leg's own peaks less accurate
+    #: (docs/performance.md, "A tolerance per leg")
+    atol_velocity_left_leg: float | None = None
     max_step_s: float = 0.01
     max_steps: int = 1_000_000
     output_interval_s: float = 1e-4
@@ -62,14 +67,22 @@ class SolverOptions:
     def tightened(self, factor: float) -> "SolverOptions":
         """The same options with both tolerances divided by ``factor``."""
         return replace(self, rtol=self.rtol / factor, atol=self.atol / factor,
-                       atol_velocity=None if self.atol_velocity is None else self.atol_velocity / factor)
+                       atol_velocity=None if self.atol_velocity is None else self.atol_velocity / factor,
+                       atol_velocity_left_leg=None if self.atol_velocity_left_leg is None else self.atol_velocity_left_leg / factor)
 
     def atol_vector(self) -> np.ndarray:
         """The absolute tolerance of every state component (NX,)."""
         a = np.full(NX, self.atol)
         if self.atol_velocity is not None:
             a[NQ : 2 * NQ] = self.atol_velocity
+        if self.atol_velocity_left_leg is not None:
+            a[LEFT_LEG_VELOCITY_STATES] = self.atol_velocity_left_leg
         return a
+
+
+#: the state indices of the left leg's hip, knee and ankle angular velocities
+#: (SolverOptions.atol_velocity_left_leg)
+LEFT_LEG_VELOCITY_STATES = np.array([STATE_NAMES.index(n) for n in ("qd_hip_l", "qd_knee_l", "qd_ankle_l")])
 
 
 #: physical bounds on the state beyond which a run is stopped as blown up (|x_i| <= bound)
@@ -394,7 +407,7 @@ def simulate(model, scenario: Scenario) -> SimulationResult:
         t=t_s,
         x=x_s,
         outputs=outputs,
-        solver={"method": opts.method, "pre_impact_method": opts.pre_impact_method if _impact_time(scenario) is not None else None, "rtol": opts.rtol, "atol": opts.atol, "atol_velocity": opts.atol_velocity, "max_step_s": opts.max_step_s, "output_interval_s": opts.output_interval_s},
+        solver={"method": opts.method, "pre_impact_method": opts.pre_impact_method if _impact_time(scenario) is not None else None, "rtol": opts.rtol, "atol": opts.atol, "atol_velocity": opts.atol_velocity, "atol_velocity_left_leg": opts.atol_velocity_left_leg, "max_step_s": opts.max_step_s, "output_interval_s": opts.output_interval_s},
         stats={"nfev": int(nfev), "n_accepted": int(nacc), "n_rejected": int(nrej), "code": int(code)},
         wall_s=wall,
         impact_time_s=scenario.impact_time_s if scenario.pulse is not None else None,

@@ -289,3 +289,31 @@ def test_intrusion_switches_the_corner_contact_on_unless_told_not_to(tmp_path):
     p = write(tmp_path, head + 'corner_contact = true\n[parameters]\n"contact.corner_contact.enabled" = false\n', "c.toml")
     with pytest.raises(FootwellInputError, match=r"c.toml:9: intrusion.corner_contact: contact.corner_contact.enabled is set twice"):
         load_scenario(p)
+
+
+def test_a_left_leg_velocity_tolerance_reaches_the_solver_only_when_given(tmp_path, model):
+    """[solver] atol_velocity_left_leg (rad/s, not in the paper): absent, the crash solver's
+    velocities share one tolerance; given, it replaces it on exactly the left hip's, knee's and
+    ankle's angular velocities, and a study file's [base.solver] takes it too; out of range or
+    not a number, a clear error names the key, its line and the allowed range."""
+    import numpy as np
+
+    from footwell.experiments.crash import CRASH_SOLVER
+    from footwell.experiments.run_scenario import build
+    from footwell.model.layout import STATE_NAMES
+
+    base = '[scenario]\nname = "s"\n[muscles]\nmode = "none"\n[pulse]\nsource = "default"\n'
+    sc, _ = build(model, load_scenario(write(tmp_path, base + "[solver]\nrtol = 3e-6\n")))
+    assert sc.solver.atol_velocity_left_leg is None
+    assert np.array_equal(sc.solver.atol_vector(), CRASH_SOLVER.atol_vector())
+    sc, _ = build(model, load_scenario(write(tmp_path, base + "[solver]\natol_velocity_left_leg = 9e-5\n", "t.toml")))
+    a = sc.solver.atol_vector()
+    looser = {STATE_NAMES[i] for i in np.flatnonzero(a != CRASH_SOLVER.atol_vector())}
+    assert looser == {"qd_hip_l", "qd_knee_l", "qd_ankle_l"} and a[STATE_NAMES.index("qd_knee_l")] == 9e-5
+    assert sc.solver.tightened(100).atol_vector()[STATE_NAMES.index("qd_ankle_l")] == pytest.approx(9e-7, rel=1e-15)
+    for bad, why in (("0.0", "out of range"), ("0.5", "out of range"), ('"loose"', "")):
+        with pytest.raises(FootwellInputError) as e:
+            load_scenario(write(tmp_path, base + f"[solver]\nrtol = 3e-6\natol_velocity_left_leg = {bad}\n", "v.toml"))
+        text = str(e.value)
+        assert "v.toml:9: solver.atol_velocity_left_leg" in text and why in text, text
+        assert "1e-15" in text and "0.01" in text, text

@@ -32,6 +32,20 @@ CRASH_SOLVER = SolverOptions(method="bdf", pre_impact_method="bdf", rtol=3e-6, a
 PEAK_SERIES = ("F_RF_N", "F_AT_N", "F_AJ_N", "F_AJC_N")
 
 
+def crash_solver_from_keys(sv: dict) -> SolverOptions:
+    """CRASH_SOLVER with a scenario or study file's [solver] keys (footwell.io.scenario_file):
+    each key given replaces the default. ``pre_impact_method`` "" (absent) is ``method``;
+    ``atol_velocity_left_leg`` -1 (absent) is None, the other velocities' tolerance."""
+    method = sv.get("method", CRASH_SOLVER.method)
+    left = sv.get("atol_velocity_left_leg", -1.0)
+    return SolverOptions(method=method, pre_impact_method=sv.get("pre_impact_method") or method,
+                         rtol=sv.get("rtol", CRASH_SOLVER.rtol), atol=sv.get("atol", CRASH_SOLVER.atol),
+                         atol_velocity=sv.get("atol_velocity", CRASH_SOLVER.atol_velocity),
+                         atol_velocity_left_leg=float(left) if left > 0.0 else CRASH_SOLVER.atol_velocity_left_leg,
+                         max_step_s=sv.get("max_step_s", CRASH_SOLVER.max_step_s),
+                         output_interval_s=sv.get("output_interval_s", CRASH_SOLVER.output_interval_s))
+
+
 def default_pulse(model) -> Pulse:
     """The pulse file's reconstruction of NHTSA test 2075."""
     p = model.params["pulse"]["pulse"]

@@ -16,12 +16,12 @@ import numpy as np
 from footwell import __version__
 from footwell.errors import FootwellInputError, Problem
 from footwell.experiments.braking import BRAKING_SOLVER, BrakingTargets, optimise_gradient, simulate_braking
-from footwell.experiments.crash import CRASH_SOLVER, crash_peaks, default_pulse
+from footwell.experiments.crash import crash_peaks, crash_solver_from_keys, default_pulse
 from footwell.experiments.injury import assess, assess_femur_duration, format_assessment
 from footwell.model.schema import MUSCLE_NAMES
 from footwell.physics.activation_dynamics import ActivationDynamics, history_from_keys
 from footwell.physics.vehicle_pulse import G0, KMH, analytic_pulse
-from footwell.simulation import NQ, Scenario, SolverOptions, design_state, lce_at_see_slack, simulate
+from footwell.simulation import NQ, Scenario, design_state, lce_at_see_slack, simulate
 
 _OPTIMA: dict = {}
 
@@ -100,11 +100,7 @@ def build(model, sf):
         x0[2 * NQ :] = lce_at_see_slack(model, x0[:NQ])
     pulse = scenario_pulse(model, sf)
     t_imp = model.params["pulse"]["timing"]["impact_time_s"] if sf.impact_time_s is None else sf.impact_time_s
-    sv = sf.solver
-    method = sv.get("method", CRASH_SOLVER.method)
-    solver = SolverOptions(method=method, pre_impact_method=sv.get("pre_impact_method") or method,
-                           rtol=sv.get("rtol", CRASH_SOLVER.rtol), atol=sv.get("atol", CRASH_SOLVER.atol), atol_velocity=sv.get("atol_velocity", CRASH_SOLVER.atol_velocity),
-                           max_step_s=sv.get("max_step_s", CRASH_SOLVER.max_step_s), output_interval_s=sv.get("output_interval_s", CRASH_SOLVER.output_interval_s))
+    solver = crash_solver_from_keys(sf.solver)
     if sf.end_time_s <= t_imp:
         raise FootwellInputError([Problem(str(sf.path), f"end_time_s = {sf.end_time_s} must be after the impact at {t_imp} s", key="timing.end_time_s")])
     sc = Scenario(name=sf.name, activations=acts, initial_state=x0, pulse=pulse, impact_time_s=t_imp, end_time_s=sf.end_time_s, solver=solver)

@@ -258,14 +258,9 @@ def sample_pulse(base: StudyBase, sample: Sample, directory: str = "."):
 
 
 def _crash_solver(base: StudyBase):
-    from footwell.experiments.crash import CRASH_SOLVER
-    from footwell.simulation import SolverOptions
+    from footwell.experiments.crash import crash_solver_from_keys
 
-    sv = base.solver
-    method = sv.get("method", CRASH_SOLVER.method)
-    return SolverOptions(method=method, pre_impact_method=sv.get("pre_impact_method") or method, rtol=sv.get("rtol", CRASH_SOLVER.rtol),
-                         atol=sv.get("atol", CRASH_SOLVER.atol), atol_velocity=sv.get("atol_velocity", CRASH_SOLVER.atol_velocity), max_step_s=sv.get("max_step_s", CRASH_SOLVER.max_step_s),
-                         output_interval_s=sv.get("output_interval_s", CRASH_SOLVER.output_interval_s))
+    return crash_solver_from_keys(base.solver)
 
 
 def _custom_excitation(base: StudyBase, name: str, sample: Sample, model, sc):

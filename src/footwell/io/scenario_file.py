@@ -16,7 +16,7 @@
     [pulse]           source = "default" | "analytic" | "file"; the shape or the file, its
                       format, channel, units, sign, CFC filter class and bias window
     [timing]          impact_time_s, end_time_s
-    [solver]          method, pre_impact_method, rtol, atol, atol_velocity, max_step_s, output_interval_s
+    [solver]          method, pre_impact_method, rtol, atol, atol_velocity, atol_velocity_left_leg, max_step_s, output_interval_s
     [occupant]        (not in the paper) preset = "female_05" | "male_50" | "male_95", or
                       stature_m and mass_kg: the body, muscles and seat scaled to that occupant
                       (footwell.model.occupant), after [parameters] (which describe the 50th male)
@@ -157,6 +157,8 @@ SCENARIO_SPEC = Spec(
                 "rtol": Num("1", 1e-13, 1e-2, default=3e-6),
                 "atol": Num("1", 1e-15, 1e-2, default=3e-8),
                 "atol_velocity": Num("m/s", 1e-15, 1e-2, default=3e-6),
+                # not in the paper: the left leg's hip, knee and ankle velocities alone (absent: atol_velocity)
+                "atol_velocity_left_leg": Num("rad/s", 1e-15, 1e-2, default=-1.0),
                 "max_step_s": Num("s", 1e-7, 1.0, default=1e-3),
                 "output_interval_s": Num("s", 1e-6, 0.1, default=1e-4),
             },
