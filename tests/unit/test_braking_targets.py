@@ -161,3 +161,44 @@ def test_an_optimum_reports_the_activations_its_braking_simulation_ran_with(mode
         assert np.array_equal(a, np.round(a, 12)), o.route
     again = simulate_braking(model, np.array(list(cold.activations.values())), design_state(model), T, BRAKING_SOLVER)
     assert np.array_equal(again.end_state, cold.evaluation.end_state)
+
+
+@pytest.mark.parametrize("warm_effort, cold_effort, cold_runs, kept", [
+    (2.0, 0.55, True, "cold"),   # far above the chain's lowest (0.5): the cold start runs and wins
+    (0.6, 0.55, False, "warm"),  # within 1.25 x 0.5: accepted as it is
+    (2.0, 2.5, True, "warm"),    # the cold start runs but costs more: the warm answer stays
+])
+def test_a_costly_answer_from_a_neighbour_is_checked_against_a_cold_start(model, monkeypatch, warm_effort, cold_effort, cold_runs, kept):
+    """study.solve_braking: when SLSQP from the neighbour meets the targets at a sum of
+    activations above EFFORT_CHECK_FACTOR times the lowest of the warm-start chain, a cold start
+    runs as well and the lower sum is kept (the optimisers stubbed: only the rule is tested)."""
+    from footwell.experiments import braking, study
+    from footwell.experiments.reproduce import GRADIENT_START
+    from footwell.model.schema import MUSCLE_NAMES
+
+    def optimum(total):
+        a = np.zeros(6)
+        a[MUSCLE_NAMES.index("vasti")], a[MUSCLE_NAMES.index("soleus")] = 0.6 * total, 0.4 * total
+        e = BrakingEvaluation(a, np.zeros(24), 400.0, 0.05, 0.0, 0.0, 0.0, True, True, "steady")
+        return braking.BrakingOptimum("gradient", braking.simulated_activations(e), e, 10, 0.0, True, f"stub {total}")
+
+    starts = []
+
+    def fake_gradient(model, targets, start=None, **kw):
+        cold = np.array_equal(np.asarray(start), GRADIENT_START)
+        starts.append("cold" if cold else "warm")
+        return optimum(cold_effort if cold else warm_effort)
+
+    monkeypatch.setattr(braking, "optimise_active_set", lambda *a, **k: None)
+    monkeypatch.setattr(braking, "optimise_gradient", fake_gradient)
+    base = study.StudyBase(model, {}, {}, {}, {"forefoot_force_N": 400.0, "heel_gap_m": 0.05}, ("MN",), {}, {}, False)
+    neighbour = {**dict.fromkeys(MUSCLE_NAMES, 0.0), "vasti": 0.35, "soleus": 0.25}  # effort 0.6
+    ancestor = {**dict.fromkeys(MUSCLE_NAMES, 0.0), "vasti": 0.3, "soleus": 0.2}     # effort 0.5, the chain's lowest
+    warm = study.BrakingRecord("parent", neighbour, [], 400.0, 0.05, True, True, "", 0, None, None)
+    older = study.BrakingRecord("grandparent", ancestor, [], 400.0, 0.05, True, True, "", 0, None, None)
+    rec = study.solve_braking(base, {}, {}, "child", warm, older)
+    assert starts == (["warm", "cold"] if cold_runs else ["warm"])
+    assert sum(rec.activations.values()) == pytest.approx(cold_effort if kept == "cold" else warm_effort)
+    assert rec.warm_start_from == (None if kept == "cold" else "parent")
+    if cold_runs:
+        assert "a cold start too, " + ("kept" if kept == "cold" else "not kept") in rec.message, rec.message

@@ -59,6 +59,12 @@ STATUS_ORDER = ("success", "failed", "error")
 #: SLSQP iterations a warm-started braking optimisation gets before it starts again cold (a warm
 #: start that converges takes 3-6)
 WARM_MAX_ITER = 20
+#: an SLSQP answer from a neighbour's activations whose sum of activations exceeds this factor
+#: times the lowest of its warm-start chain is checked against a cold start, and the lower kept.
+#: In the 1000-sample paper study, SLSQP from a neighbour at times stopped at a feasible braking
+#: with a hip muscle or the gastrocnemius near full activation, at 2-4 times the effort another run
+#: found (docs/reproduction.md section 8); cold starts never did
+EFFORT_CHECK_FACTOR = 1.25
 #: ancestors of a braking problem (its parent's parent, and so on) whose optima it may try, after
 #: its parent's, as active sets (all are solved before the parent, so they add no waiting)
 WARM_ANCESTORS = 2
@@ -168,11 +174,16 @@ def solve_braking(base: StudyBase, params: dict, targets: dict, key: str, warm: 
     braking.optimise_active_set: damped Newton on the two targets, KKT checked), else SLSQP
     from the neighbour's activations; if the warm start does not meet the constraints within
     WARM_MAX_ITER iterations, it starts again from the cold start (every muscle at 10 %), so a
-    neighbour can only speed a problem up. The attempts share one cache of simulations, and
+    neighbour can only speed a problem up. If SLSQP from the neighbour meets them at a sum of
+    activations above EFFORT_CHECK_FACTOR times the lowest of the warm-start chain, the cold start
+    runs too and the lower sum is kept. The attempts share one cache of simulations, and
     ``evaluations`` counts every distinct simulation run, the failed attempts' included. Never
     raises: a failure is a record."""
     from footwell.experiments.braking import BrakingTargets, optimise_active_set, optimise_gradient
     from footwell.experiments.reproduce import GRADIENT_START
+
+    def effort(activations: dict) -> float:
+        return float(sum(activations.values()))
 
     t0 = time.perf_counter()
     try:
@@ -182,6 +193,7 @@ def solve_braking(base: StudyBase, params: dict, targets: dict, key: str, warm: 
         warm_from = warm.key if warm is not None and warm.success else None
         cache: dict = {}  # simulations of this problem, shared by the attempts
         note = ""
+        cold_done = False
         if warm_from is not None:
             others = tuple(r.activations for r in ancestors if r is not None and r.success)
             why: list = []
@@ -190,10 +202,21 @@ def solve_braking(base: StudyBase, params: dict, targets: dict, key: str, warm: 
                 note = "; ".join(why) + "; " if why else ""
                 opt = optimise_gradient(model, bt, start=np.array([warm.activations[m] for m in MUSCLE_NAMES]), threads=1, max_iter=WARM_MAX_ITER,
                                         cache=cache)
+                lowest = min(effort(r.activations) for r in (warm, *ancestors) if r is not None and r.success)
+                if opt.success and effort(opt.activations) > EFFORT_CHECK_FACTOR * lowest:
+                    # SLSQP may stop at a feasible but far from minimal braking: a cold start as well
+                    cold = optimise_gradient(model, bt, start=GRADIENT_START, threads=1, cache=cache)
+                    note += (f"SLSQP from {warm_from} stopped at effort {effort(opt.activations):.4f}, more than "
+                             f"{EFFORT_CHECK_FACTOR:g} x the warm-start chain's lowest ({lowest:.4f}): a cold start too, ")
+                    if cold.success and effort(cold.activations) < effort(opt.activations):
+                        note += f"kept ({effort(cold.activations):.4f}); "
+                        opt, warm_from, cold_done = cold, None, True
+                    else:
+                        note += f"not kept ({effort(cold.activations):.4f}, {cold.message}); "
             if not opt.success:  # a neighbour's optimum can lead SLSQP astray: start again from scratch
                 note += f"warm start from {warm_from} failed ({opt.message}); "
                 warm_from = None
-        if warm_from is None:
+        if warm_from is None and not cold_done:
             opt = optimise_gradient(model, bt, start=GRADIENT_START, threads=1, cache=cache)
         evaluations = len(cache)
         e = opt.evaluation
