@@ -163,31 +163,34 @@ def test_an_optimum_reports_the_activations_its_braking_simulation_ran_with(mode
     assert np.array_equal(again.end_state, cold.evaluation.end_state)
 
 
-@pytest.mark.parametrize("warm_effort, cold_effort, cold_runs, kept", [
-    (2.0, 0.55, True, "cold"),   # far above the chain's lowest (0.5): the cold start runs and wins
-    (0.6, 0.55, False, "warm"),  # within 1.25 x 0.5: accepted as it is
-    (2.0, 2.5, True, "warm"),    # the cold start runs but costs more: the warm answer stays
+@pytest.mark.parametrize("warm_effort, warm_converged, cold_effort, cold_runs, kept", [
+    (2.0, True, 0.55, True, "cold"),   # far above the chain's lowest (0.5): the cold start runs and wins
+    (0.6, True, 0.55, False, "warm"),  # within 1.25 x 0.5 and converged: accepted as it is
+    (2.0, True, 2.5, True, "warm"),    # the cold start runs but costs more: the warm answer stays
+    (0.6, False, 0.55, True, "cold"),  # within 1.25 x but at SLSQP's iteration limit: checked too
 ])
-def test_a_costly_answer_from_a_neighbour_is_checked_against_a_cold_start(model, monkeypatch, warm_effort, cold_effort, cold_runs, kept):
+def test_a_costly_answer_from_a_neighbour_is_checked_against_a_cold_start(model, monkeypatch, warm_effort, warm_converged, cold_effort,
+                                                                          cold_runs, kept):
     """study.solve_braking: when SLSQP from the neighbour meets the targets at a sum of
-    activations above EFFORT_CHECK_FACTOR times the lowest of the warm-start chain, a cold start
-    runs as well and the lower sum is kept (the optimisers stubbed: only the rule is tested)."""
+    activations above EFFORT_CHECK_FACTOR times the lowest of the warm-start chain, or only at
+    its iteration limit, a cold start runs as well and the lower sum is kept (the optimisers
+    stubbed: only the rule is tested)."""
     from footwell.experiments import braking, study
     from footwell.experiments.reproduce import GRADIENT_START
     from footwell.model.schema import MUSCLE_NAMES
 
-    def optimum(total):
+    def optimum(total, converged=True):
         a = np.zeros(6)
         a[MUSCLE_NAMES.index("vasti")], a[MUSCLE_NAMES.index("soleus")] = 0.6 * total, 0.4 * total
         e = BrakingEvaluation(a, np.zeros(24), 400.0, 0.05, 0.0, 0.0, 0.0, True, True, "steady")
-        return braking.BrakingOptimum("gradient", braking.simulated_activations(e), e, 10, 0.0, True, f"stub {total}")
+        return braking.BrakingOptimum("gradient", braking.simulated_activations(e), e, 10, 0.0, True, f"stub {total}", converged=converged)
 
     starts = []
 
     def fake_gradient(model, targets, start=None, **kw):
         cold = np.array_equal(np.asarray(start), GRADIENT_START)
         starts.append("cold" if cold else "warm")
-        return optimum(cold_effort if cold else warm_effort)
+        return optimum(cold_effort) if cold else optimum(warm_effort, warm_converged)
 
     monkeypatch.setattr(braking, "optimise_active_set", lambda *a, **k: None)
     monkeypatch.setattr(braking, "optimise_gradient", fake_gradient)
@@ -202,3 +205,14 @@ def test_a_costly_answer_from_a_neighbour_is_checked_against_a_cold_start(model,
     assert rec.warm_start_from == (None if kept == "cold" else "parent")
     if cold_runs:
         assert "a cold start too, " + ("kept" if kept == "cold" else "not kept") in rec.message, rec.message
+
+
+def test_slsqp_says_whether_it_stopped_at_its_iteration_limit(model):
+    """optimise_gradient's ``converged``: False when SLSQP ran out of iterations (its status 9),
+    True when it converged or the stall rule stopped it."""
+    from footwell.experiments.braking import optimise_gradient
+    from footwell.experiments.reproduce import GRADIENT_START
+
+    short = optimise_gradient(model, T, start=GRADIENT_START, max_iter=1)
+    assert not short.converged and "Iteration limit" in short.message
+    assert optimise_gradient(model, T, start=GRADIENT_START).converged

@@ -138,6 +138,9 @@ class BrakingOptimum:
     seed: int | None = None
     start_state: np.ndarray | None = None
     history: list = field(default_factory=list)
+    #: False when SLSQP stopped at its iteration limit (its answer may meet the targets but is
+    #: not a converged optimum); True for the other routes and for SLSQP's stall rule
+    converged: bool = True
 
     def constraint_residuals(self, targets: BrakingTargets) -> dict:
         e = self.evaluation
@@ -276,7 +279,7 @@ def optimise_gradient(model, targets: BrakingTargets = BrakingTargets(), x0=None
            f"{stall_tol:g} over {stall_iterations} iterations") if stalled else f"SLSQP: {r.message}"
     msg += "" if ok else "; constraints not met within tolerance"
     return BrakingOptimum("gradient", simulated_activations(best_ev), best_ev, ev.count, time.perf_counter() - t0,
-                          bool(ok), msg, None, x0)
+                          bool(ok), msg, None, x0, converged=stalled or r.status != 9)  # 9: SLSQP's iteration limit
 
 
 def warm_active_set(neighbour: dict) -> list[int] | None:
@@ -487,5 +490,6 @@ def optimise_annealing(model, targets: BrakingTargets = BrakingTargets(), x0=Non
     polish = optimise_gradient(model, targets, x0, start=np.clip(r.x, 0, 1), solver=solver, threads=threads, progress=progress)
     out = BrakingOptimum("annealing", polish.activations, polish.evaluation, n_anneal + polish.evaluations,
                          time.perf_counter() - t0, polish.success,
-                         f"dual_annealing: {r.message[0] if isinstance(r.message, list) else r.message}; polish: {polish.message}", seed, x0)
+                         f"dual_annealing: {r.message[0] if isinstance(r.message, list) else r.message}; polish: {polish.message}", seed, x0,
+                         converged=polish.converged)
     return out

@@ -60,7 +60,8 @@ STATUS_ORDER = ("success", "failed", "error")
 #: start that converges takes 3-6)
 WARM_MAX_ITER = 20
 #: an SLSQP answer from a neighbour's activations whose sum of activations exceeds this factor
-#: times the lowest of its warm-start chain is checked against a cold start, and the lower kept.
+#: times the lowest of its warm-start chain, or that stopped at the iteration limit
+#: (WARM_MAX_ITER), is checked against a cold start, and the lower sum kept.
 #: In the 1000-sample paper study, SLSQP from a neighbour at times stopped at a feasible braking
 #: with a hip muscle or the gastrocnemius near full activation, at 2-4 times the effort another run
 #: found (docs/reproduction.md section 8); cold starts never did
@@ -175,8 +176,8 @@ def solve_braking(base: StudyBase, params: dict, targets: dict, key: str, warm: 
     from the neighbour's activations; if the warm start does not meet the constraints within
     WARM_MAX_ITER iterations, it starts again from the cold start (every muscle at 10 %), so a
     neighbour can only speed a problem up. If SLSQP from the neighbour meets them at a sum of
-    activations above EFFORT_CHECK_FACTOR times the lowest of the warm-start chain, the cold start
-    runs too and the lower sum is kept. The attempts share one cache of simulations, and
+    activations above EFFORT_CHECK_FACTOR times the lowest of the warm-start chain, or only at
+    its iteration limit, the cold start runs too and the lower sum is kept. The attempts share one cache of simulations, and
     ``evaluations`` counts every distinct simulation run, the failed attempts' included. Never
     raises: a failure is a record."""
     from footwell.experiments.braking import BrakingTargets, optimise_active_set, optimise_gradient
@@ -203,11 +204,13 @@ def solve_braking(base: StudyBase, params: dict, targets: dict, key: str, warm: 
                 opt = optimise_gradient(model, bt, start=np.array([warm.activations[m] for m in MUSCLE_NAMES]), threads=1, max_iter=WARM_MAX_ITER,
                                         cache=cache)
                 lowest = min(effort(r.activations) for r in (warm, *ancestors) if r is not None and r.success)
-                if opt.success and effort(opt.activations) > EFFORT_CHECK_FACTOR * lowest:
+                costly = effort(opt.activations) > EFFORT_CHECK_FACTOR * lowest
+                if opt.success and (costly or not opt.converged):
                     # SLSQP may stop at a feasible but far from minimal braking: a cold start as well
                     cold = optimise_gradient(model, bt, start=GRADIENT_START, threads=1, cache=cache)
-                    note += (f"SLSQP from {warm_from} stopped at effort {effort(opt.activations):.4f}, more than "
-                             f"{EFFORT_CHECK_FACTOR:g} x the warm-start chain's lowest ({lowest:.4f}): a cold start too, ")
+                    why_check = (f"more than {EFFORT_CHECK_FACTOR:g} x the warm-start chain's lowest ({lowest:.4f})" if costly
+                                 else "at SLSQP's iteration limit")
+                    note += f"SLSQP from {warm_from} stopped at effort {effort(opt.activations):.4f}, {why_check}: a cold start too, "
                     if cold.success and effort(cold.activations) < effort(opt.activations):
                         note += f"kept ({effort(cold.activations):.4f}); "
                         opt, warm_from, cold_done = cold, None, True
