@@ -194,7 +194,7 @@ def solve_braking(base: StudyBase, params: dict, targets: dict, key: str, warm: 
         warm_from = warm.key if warm is not None and warm.success else None
         cache: dict = {}  # simulations of this problem, shared by the attempts
         note = ""
-        cold_done = False
+        cold = None  # the cold start, once run
         if warm_from is not None:
             others = tuple(r.activations for r in ancestors if r is not None and r.success)
             why: list = []
@@ -213,13 +213,13 @@ def solve_braking(base: StudyBase, params: dict, targets: dict, key: str, warm: 
                     note += f"SLSQP from {warm_from} stopped at effort {effort(opt.activations):.4f}, {why_check}: a cold start too, "
                     if cold.success and effort(cold.activations) < effort(opt.activations):
                         note += f"kept ({effort(cold.activations):.4f}); "
-                        opt, warm_from, cold_done = cold, None, True
+                        opt, warm_from = cold, None
                     else:
                         note += f"not kept ({effort(cold.activations):.4f}, {cold.message}); "
             if not opt.success:  # a neighbour's optimum can lead SLSQP astray: start again from scratch
                 note += f"warm start from {warm_from} failed ({opt.message}); "
                 warm_from = None
-        if warm_from is None and not cold_done:
+        if warm_from is None and cold is None:
             opt = optimise_gradient(model, bt, start=GRADIENT_START, threads=1, cache=cache)
         evaluations = len(cache)
         e = opt.evaluation

@@ -215,6 +215,13 @@ def contact_groups(cp_seg, cp_law, cp_surf_lo, cp_surf_hi, cp_region) -> np.ndar
 GROUP_DISC_MARGIN_M = 1e-9
 
 
+def bounding_disc(pts: np.ndarray) -> list[float]:
+    """[x, y, r] of points (n, 2), segment-local m: the centre of their bounding box and the
+    radius of the disc about it that holds all of them, plus GROUP_DISC_MARGIN_M."""
+    centre = 0.5 * (pts.min(axis=0) + pts.max(axis=0))
+    return [centre[0], centre[1], float(np.max(np.hypot(pts[:, 0] - centre[0], pts[:, 1] - centre[1]))) + GROUP_DISC_MARGIN_M]
+
+
 def contact_group_discs(cp_groups, cp_xy) -> np.ndarray:
     """(n_groups, 3) rows [x, y, r]: for each contact group (:func:`contact_groups`), the centre
     (segment-local, m) of its points' bounding box and the radius (m) of the disc about it that
@@ -225,9 +232,7 @@ def contact_group_discs(cp_groups, cp_xy) -> np.ndarray:
     xy = np.asarray(cp_xy, dtype=np.float64)
     rows = []
     for i0, i1, _, _ in np.asarray(cp_groups):
-        pts = xy[i0:i1]
-        centre = 0.5 * (pts.min(axis=0) + pts.max(axis=0))
-        rows.append([centre[0], centre[1], float(np.max(np.hypot(pts[:, 0] - centre[0], pts[:, 1] - centre[1]))) + GROUP_DISC_MARGIN_M])
+        rows.append(bounding_disc(xy[i0:i1]))
     return np.array(rows, dtype=np.float64).reshape(-1, 3)
 
 
@@ -291,9 +296,7 @@ def femur_distal_discs(cp_seg, cp_xy, cp_surf_lo, cp_surf_hi, distal_points) -> 
         idx = [i for i in distal_points if seg[i] == thigh]
         if not idx:
             continue
-        pts = xy[idx]
-        centre = 0.5 * (pts.min(axis=0) + pts.max(axis=0))
-        discs[leg] = [centre[0], centre[1], float(np.max(np.hypot(pts[:, 0] - centre[0], pts[:, 1] - centre[1]))) + GROUP_DISC_MARGIN_M]
+        discs[leg] = bounding_disc(xy[idx])
         surfaces[leg] = [min(int(cp_surf_lo[i]) for i in idx), max(int(cp_surf_hi[i]) for i in idx)]
     return discs, surfaces
 
