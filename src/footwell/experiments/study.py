@@ -63,7 +63,7 @@ WARM_MAX_ITER = 20
 #: times the lowest of its warm-start chain, or that stopped at the iteration limit
 #: (WARM_MAX_ITER), is checked against a cold start, and the lower sum kept.
 #: In the 1000-sample paper study, SLSQP from a neighbour at times stopped at a feasible braking
-#: with a hip muscle or the gastrocnemius near full activation, at 2-4 times the effort another run
+#: with a hip muscle or the gastrocnemius near full activation, at up to 6 times the effort another run
 #: found (docs/reproduction.md section 8); cold starts never did
 EFFORT_CHECK_FACTOR = 1.25
 #: ancestors of a braking problem (its parent's parent, and so on) whose optima it may try, after
