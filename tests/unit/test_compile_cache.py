@@ -17,8 +17,11 @@ def _tree(root):
 
 
 def test_an_edit_to_any_kernel_module_drops_every_cache(tmp_path, monkeypatch):
+    from numba.core import config
+
     _tree(tmp_path)
     monkeypatch.setattr(C, "_PACKAGE", tmp_path)
+    monkeypatch.setattr(config, "CACHE_DIR", "")  # numba's in-tree caches, whatever NUMBA_CACHE_DIR the run has
     C._drop_stale_caches()  # no stamp yet: caches of unknown provenance are dropped
     assert not list(tmp_path.glob("*/__pycache__/*.nb?"))
     (tmp_path / "numerics" / "__pycache__" / "mod.f-1.py311.nbi").write_bytes(b"index")

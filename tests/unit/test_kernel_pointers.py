@@ -82,6 +82,63 @@ def test_a_pointer_refuses_a_kernel_of_another_return_type():
         p.__wrapper_address__()
 
 
+def _caller_and_its_ir(pointer_or_function, x):
+    """A compiled caller of a first-class float -> float function, its result for x, and its
+    LLVM IR."""
+    @numba.njit
+    def call(f, x):
+        return f(x) + 1.0
+
+    y = call(pointer_or_function, x)
+    (cres,) = call.overloads.values()
+    return y, cres.library.get_llvm_str()
+
+
+def test_a_call_through_a_kernel_pointer_is_lowered_to_the_native_call_alone():
+    """Neither numba's C-wrapper fallback (arguments by value through ``fptr_of_...``) nor its
+    look-up of the wrapper under the GIL is compiled for a KernelPointer's calls; for a
+    first-class function of another signature (a cfunc) numba's own lowering stays."""
+    @numba.njit(types.float64(types.float64))
+    def thrice(x):
+        return 3.0 * x
+
+    y, ir = _caller_and_its_ir(kp.KernelPointer(thrice, types.float64(types.float64)), 2.0)
+    assert y == 7.0
+    assert "fptr_of_" not in ir and "PyGILState_Ensure" not in ir
+
+    @numba.cfunc(types.float64(types.int64))
+    def thrice_c(x):
+        return 3.0 * x
+
+    y, ir = _caller_and_its_ir(thrice_c, 2)
+    assert y == 7.0
+    assert "fptr_of_" in ir
+
+
+def test_a_first_class_function_without_a_native_address_raises_instead_of_a_fallback():
+    """The native-only lowering holds for every function of a kernel pointer's signature (numba
+    interns function types by signature). One without a native address, such as a cfunc of that
+    very signature, is refused with RuntimeError rather than called through its C wrapper (no
+    footwell kernel has such a twin: their signatures hold the model's tuples)."""
+    sig = types.float64(types.float64, types.int8)
+    kp.KernelPointer(numba.njit(lambda x, k: x * k), sig)
+
+    @numba.cfunc(sig)
+    def twin(x, k):
+        return x * k
+
+    with pytest.raises(RuntimeError, match="without its native address"):
+        _caller_and_its_ir_2(twin, 2.0)
+
+
+def _caller_and_its_ir_2(f, x):
+    @numba.njit
+    def call(f, x):
+        return f(x, numba.int8(3))
+
+    return call(f, x)
+
+
 def test_compiled_entry_is_the_specialisation_the_dispatcher_ran(model, crash):
     """compiled_entry finds the overload a call through numba's dispatch used: the same compiled
     code, called without the dispatch, writes the same outputs; arguments of types never compiled

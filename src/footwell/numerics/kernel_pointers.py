@@ -47,6 +47,7 @@ class KernelPointer(WrapperAddressProtocol):
         self._address = None
         self._jit_address = None
         self.function_type = types.FunctionType(sig)
+        _NATIVE_ONLY_PROTOTYPES.add(self.function_type.ftype)
 
     def signature(self):
         return self._sig
@@ -111,7 +112,60 @@ def _install_native_address_hook() -> None:
     ft._get_jit_address, ft._get_wrapper_address = _get_jit_address, _get_wrapper_address
 
 
+#: the function prototypes of every KernelPointer made, whose calls are lowered native-only
+_NATIVE_ONLY_PROTOTYPES: set = set()
+
+
+def _install_native_call_lowering() -> None:
+    """Lower a compiled call through a KernelPointer to the native call alone.
+
+    numba lowers every call of a first-class function as three: the native call when the
+    function's native address is known, else a call of its C wrapper (the arguments passed as
+    one aggregate by value), else a look-up of that wrapper from Python under the GIL. With the
+    model's and the inputs' tuples among the arguments (about 450 words) the two fallbacks are
+    most of the caller's code: 60 % of the BDF integrator's LLVM IR (2.7 MB, 1.1 MB without them),
+    and 0.85 s of its 8.6 s compile time on the critical path of a cold start
+    (docs/performance.md, thirteenth round). A KernelPointer always has the native address (the
+    hook above gives it), so for its prototypes (and only those) the call is the native one,
+    and a null address raises RuntimeError instead of taking a fallback. The machine code of
+    the call taken is what numba makes itself: the same results bit for bit. Should a numba
+    release rename the private method patched here, numba's own lowering stays: the same
+    results, more to compile. ``FOOTWELL_NATIVE_CALLS=0`` keeps numba's own lowering too (for
+    benchmarks/kernel_compile.py's comparison)."""
+    import os
+
+    from numba.core import cgutils, lowering
+
+    if os.environ.get("FOOTWELL_NATIVE_CALLS", "1") == "0":
+        return
+
+    name = "_Lower__call_first_class_function_pointer"
+    original = getattr(lowering.Lower, name, None)
+    if original is None or getattr(original, "footwell_hook", False):
+        return
+
+    def call_native_only(self, ftype, fname, sig, argvals):
+        if ftype not in _NATIVE_ONLY_PROTOTYPES:
+            return original(self, ftype, fname, sig, argvals)
+        context, builder = self.context, self.builder
+        struct = cgutils.create_struct_proxy(self.typeof(fname))(context, builder, value=self.loadvar(fname))
+        jit_addr = struct.jit_addr
+        with cgutils.if_unlikely(builder, cgutils.is_null(builder, jit_addr)):
+            context.call_conv.return_user_exc(builder, RuntimeError, (f"footwell: the kernel pointer {fname} came without "
+                                                                       "its native address (numba's first-class function "
+                                                                       "unboxing changed?)",))
+        fnty = context.call_conv.get_function_type(sig.return_type, sig.args).as_pointer()
+        status, res = context.call_conv.call_function(builder, builder.bitcast(jit_addr, fnty), sig.return_type, sig.args, argvals)
+        with cgutils.if_unlikely(builder, status.is_error):
+            context.call_conv.return_status_propagate(builder, status)
+        return res
+
+    call_native_only.footwell_hook = True
+    setattr(lowering.Lower, name, call_native_only)
+
+
 _install_native_address_hook()
+_install_native_call_lowering()
 
 
 @typeof_impl.register(KernelPointer)
