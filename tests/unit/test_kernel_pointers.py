@@ -27,14 +27,16 @@ def crash(model):
 
 def test_numba_calls_the_native_functions_not_their_c_wrappers(model, crash):
     """numba's unboxing of a first-class function asks _get_jit_address for a native address;
-    the hook answers it for kernel pointers (without it numba returns 0 and calls the C wrapper)."""
+    the hook answers it for kernel pointers (without it numba returns 0, and the native-only
+    calls would refuse)."""
     _, _, inp = crash
     fe, fj = kp.pointers_for(model.arrays, inp)
     for p, d in ((fe, evaluate), (fj, jacobian_of_evaluated)):
         address = ft._get_jit_address(p, p.signature())
         cres = d.overloads[p.signature().args]
         assert address != 0 and address == cres.library.get_pointer_to_function(cres.fndesc.llvm_func_name)
-        assert ft._get_wrapper_address(p, p.signature()) == cres.library.get_pointer_to_function(cres.fndesc.llvm_cfunc_wrapper_name)
+        # compiled without numba's C wrapper (njit_pointer_target): its address is 0, never called
+        assert ft._get_wrapper_address(p, p.signature()) == 0 == cres.library.get_pointer_to_function(cres.fndesc.llvm_cfunc_wrapper_name)
         assert numba.typeof(p) is p.function_type
 
 

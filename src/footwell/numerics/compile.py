@@ -71,8 +71,7 @@ _drop_stale_caches()
 #: Decorator for every compiled kernel: no Python objects, cached, GIL released. Without the C
 #: wrapper numba makes by default for calls from C (cfuncs, first-class functions): nothing
 #: calls these so, and for a kernel taking the model's tuple of ~50 arrays it is a sizeable
-#: part of its compiled code (only the two kernels the integrators call through pointers,
-#: ``njit_pointer_target``, keep it).
+#: part of its compiled code.
 njit = numba.njit(cache=True, nogil=True, fastmath=False, error_model="numpy", no_cfunc_wrapper=True)
 
 #: Decorator for the small helpers the state derivative calls in its loops: inlined into the
@@ -87,10 +86,12 @@ njit_inline = numba.njit(cache=True, nogil=True, fastmath=False, error_model="nu
 #: create arrays; numba refuses to compile it if it does.
 njit_noalloc = numba.njit(cache=True, nogil=True, fastmath=False, error_model="numpy", _nrt=False, no_cfunc_wrapper=True)
 
-#: ``njit_noalloc`` with numba's C wrapper: for the state derivative and the Jacobian, which the
-#: integrators call as first-class functions (numerics/kernel_pointers.py; numba asks for the
-#: wrapper's address even where it calls the native function).
-njit_pointer_target = numba.njit(cache=True, nogil=True, fastmath=False, error_model="numpy", _nrt=False)
+#: The state derivative and the Jacobian, which the integrators call as first-class functions
+#: (numerics/kernel_pointers.py): ``njit_noalloc``. Until session 26 they kept numba's C
+#: wrapper, whose address numba asks for; its calls are native-only now, so a KernelPointer
+#: answers 0 for it, and not compiling the wrapper saves 0.5-1 s of the Jacobian's compile
+#: time on a cold start's critical path (docs/performance.md, thirteenth round).
+njit_pointer_target = njit_noalloc
 
 
 def pruned_when_none(absent):

@@ -63,7 +63,10 @@ class KernelPointer(WrapperAddressProtocol):
         return cres
 
     def __wrapper_address__(self):
-        """The C-ABI wrapper's address (numba calls it when it has no native address)."""
+        """The C-ABI wrapper's address, 0 when the kernel is compiled without one (the footwell
+        kernels are, footwell.numerics.compile.njit_pointer_target: their calls are
+        native-only, :func:`_install_native_call_lowering`). numba's unboxing of a first-class
+        function asks for it, and would call the wrapper only without a native address."""
         if self._address is None:
             cres = self._compiled()
             self._address = cres.library.get_pointer_to_function(cres.fndesc.llvm_cfunc_wrapper_name)
@@ -88,8 +91,10 @@ def _install_native_address_hook() -> None:
     numba gives a native address (``_get_jit_address``, looked up in
     numba.experimental.function_type at every call) only to its own dispatchers, and calls any
     other first-class function through its C wrapper. This wraps that lookup and the wrapper's
-    (``_get_wrapper_address``), for KernelPointer only, returning the addresses it keeps; tests/unit/test_kernel_pointers.py checks that it takes effect. Should a numba release
-    stop looking it up there, the calls go through the wrapper: the same results, a little slower.
+    (``_get_wrapper_address``), for KernelPointer only, returning the addresses it keeps;
+    tests/unit/test_kernel_pointers.py checks that it takes effect. Should a numba release stop
+    looking it up there, the footwell kernels (compiled without a C wrapper since session 26)
+    would be refused with RuntimeError at their first call, and those tests fail first.
     """
     from numba.experimental import function_type as ft
 
