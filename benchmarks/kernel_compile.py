@@ -11,6 +11,10 @@ compares the two in turns, each in fresh processes with an empty numba cache:
   processes at once, as `footwell reproduce` runs them: the wall time until both are done and
   each share's own time.
 
+``--against CHECKOUT [...]``: instead of the two lowerings, this checkout against other
+checkouts (their ``src`` first on PYTHONPATH, this script's own compile_split.py running their
+code), each with its own lowering, in turns.
+
 Results are the same with either lowering (the call taken is the same native call):
 `benchmarks/compare_runs.py` checks that across two checkouts.
 """
@@ -43,55 +47,67 @@ def compile_bdf() -> dict:
     return {"compile_s": s, "ir_mb": len(cres.library.get_llvm_str()) / 1e6}
 
 
-def _env(native: bool, cache: str) -> dict:
-    return dict(os.environ, NUMBA_CACHE_DIR=cache, FOOTWELL_COMPILE_AHEAD="0", FOOTWELL_NATIVE_CALLS="1" if native else "0")
+def _env(variant, cache: str) -> dict:
+    """The environment of a child: ``variant`` True/False is this checkout with the native-only
+    lowering on/off, a string another checkout (its src first on PYTHONPATH)."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=cache, FOOTWELL_COMPILE_AHEAD="0")
+    if isinstance(variant, str):
+        env["PYTHONPATH"] = str(Path(variant).resolve() / "src") + os.pathsep + env.get("PYTHONPATH", "")
+        env.pop("FOOTWELL_NATIVE_CALLS", None)
+    else:
+        env["FOOTWELL_NATIVE_CALLS"] = "1" if variant else "0"
+    return env
 
 
-def run_bdf(native: bool) -> dict:
+def run_bdf(variant) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
-        out = subprocess.run([sys.executable, __file__, "--child"], env=_env(native, tmp), capture_output=True, text=True, check=True)
+        out = subprocess.run([sys.executable, __file__, "--child"], env=_env(variant, tmp), capture_output=True, text=True, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def run_shares(native: bool) -> dict:
+def run_shares(variant) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
-        procs = {name: subprocess.Popen([sys.executable, str(SPLIT), "--share", name], env=_env(native, os.path.join(tmp, name)),
+        procs = {name: subprocess.Popen([sys.executable, str(SPLIT), "--share", name], env=_env(variant, os.path.join(tmp, name)),
                                         stdout=subprocess.PIPE, text=True) for name in ("first", "second")}
         own = {name: float(p.communicate()[0].split()[0]) for name, p in procs.items()}
         return {"both_s": time.perf_counter() - t0, "first_s": own["first"], "second_s": own["second"]}
+
+
+def _label(variant) -> str:
+    if isinstance(variant, str):
+        return variant
+    return "native-only" if variant else "numba's lowering"
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--only", choices=("bdf", "shares"))
+    ap.add_argument("--against", nargs="+", metavar="CHECKOUT", help="other checkouts to compare this one with (instead of the two lowerings)")
     ap.add_argument("--json", help="write the rounds' figures to this file")
     ap.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.child:
         print(json.dumps(compile_bdf()))
         return 0
-    rows = {("bdf", n): [] for n in (False, True)} | {("shares", n): [] for n in (False, True)}
+    variants = [*args.against, str(Path(__file__).resolve().parent.parent)] if args.against else [False, True]
+    rows = {(what, _label(v)): [] for what in ("bdf", "shares") for v in variants if not args.only or what == args.only}
     for k in range(args.rounds):
         for what, run in (("bdf", run_bdf), ("shares", run_shares)):
             if args.only and what != args.only:
                 continue
-            for native in (False, True):
-                r = run(native)
-                rows[(what, native)].append(r)
-                print(f"round {k + 1} {what:6s} {'native-only' if native else 'numba     '}: "
-                      + ", ".join(f"{key} {v:.2f}" for key, v in r.items()), flush=True)
-    print("\nfigure                 numba's lowering (median, fastest)   native-only (median, fastest)")
-    for (what, native), rs in rows.items():
-        if not rs or native:
-            continue
+            for v in variants:
+                r = run(v)
+                rows[(what, _label(v))].append(r)
+                print(f"round {k + 1} {what:6s} {_label(v)}: " + ", ".join(f"{key} {x:.2f}" for key, x in r.items()), flush=True)
+    print("\nfigure                 median  fastest   variant")
+    for (what, label), rs in rows.items():
         for key in rs[0]:
             a = [r[key] for r in rs]
-            b = [r[key] for r in rows[(what, True)]]
-            print(f"{what + ' ' + key:22s} {statistics.median(a):10.2f} {min(a):8.2f}             {statistics.median(b):10.2f} {min(b):8.2f}")
+            print(f"{what + ' ' + key:22s} {statistics.median(a):7.2f} {min(a):8.2f}   {label}")
     if args.json:
-        Path(args.json).write_text(json.dumps({f"{w} {'native-only' if n else 'numba'}": rs for (w, n), rs in rows.items()}, indent=1))
+        Path(args.json).write_text(json.dumps({f"{w} {label}": rs for (w, label), rs in rows.items()}, indent=1))
     return 0
 
 

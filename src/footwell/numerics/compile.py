@@ -89,8 +89,8 @@ njit_noalloc = numba.njit(cache=True, nogil=True, fastmath=False, error_model="n
 #: The state derivative and the Jacobian, which the integrators call as first-class functions
 #: (numerics/kernel_pointers.py): ``njit_noalloc``. Until session 26 they kept numba's C
 #: wrapper, whose address numba asks for; its calls are native-only now, so a KernelPointer
-#: answers 0 for it, and not compiling the wrapper saves 0.5-1 s of the Jacobian's compile
-#: time on a cold start's critical path (docs/performance.md, thirteenth round).
+#: answers 0 for it, and not compiling the wrapper took about 0.6 s off a cold start's
+#: critical path, the Jacobian's compile share (docs/performance.md, thirteenth round).
 njit_pointer_target = njit_noalloc
 
 

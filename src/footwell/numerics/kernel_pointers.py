@@ -129,7 +129,7 @@ def _install_native_call_lowering() -> None:
     one aggregate by value), else a look-up of that wrapper from Python under the GIL. With the
     model's and the inputs' tuples among the arguments (about 450 words) the two fallbacks are
     most of the caller's code: 60 % of the BDF integrator's LLVM IR (2.7 MB, 1.1 MB without them),
-    and 0.85 s of its 8.6 s compile time on the critical path of a cold start
+    and 0.3-1.9 s of its 8.5-10 s compile time, on the critical path of a cold start
     (docs/performance.md, thirteenth round). A KernelPointer always has the native address (the
     hook above gives it), so for its prototypes (and only those) the call is the native one,
     and a null address raises RuntimeError instead of taking a fallback. The machine code of
