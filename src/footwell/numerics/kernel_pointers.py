@@ -93,8 +93,9 @@ def _install_native_address_hook() -> None:
     other first-class function through its C wrapper. This wraps that lookup and the wrapper's
     (``_get_wrapper_address``), for KernelPointer only, returning the addresses it keeps;
     tests/unit/test_kernel_pointers.py checks that it takes effect. Should a numba release stop
-    looking it up there, the footwell kernels (compiled without a C wrapper since session 26)
-    would be refused with RuntimeError at their first call, and those tests fail first.
+    looking it up there, the calls of the footwell kernels (compiled without a C wrapper since
+    session 26) would fail at their first call (RuntimeError from the native-only lowering
+    below), and those tests first.
     """
     from numba.experimental import function_type as ft
 
@@ -131,8 +132,10 @@ def _install_native_call_lowering() -> None:
     most of the caller's code: 60 % of the BDF integrator's LLVM IR (2.7 MB, 1.1 MB without them),
     and 0.3-1.9 s of its 8.5-10 s compile time, on the critical path of a cold start
     (docs/performance.md, thirteenth round). A KernelPointer always has the native address (the
-    hook above gives it), so for its prototypes (and only those) the call is the native one,
-    and a null address raises RuntimeError instead of taking a fallback. The machine code of
+    hook above gives it), so a call of a KernelPointer's prototype is the native call alone,
+    and a null address raises RuntimeError instead of taking a fallback. numba interns function
+    types by signature, so this holds for any first-class function of such a signature; only the
+    kernels have one (it holds the model's tuples). The machine code of
     the call taken is what numba makes itself: the same results bit for bit. Should a numba
     release rename the private method patched here, numba's own lowering stays: the same
     results, more to compile. ``FOOTWELL_NATIVE_CALLS=0`` keeps numba's own lowering too (for
