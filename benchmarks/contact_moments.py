@@ -100,7 +100,7 @@ def switch_times(A, inp, t, x, points) -> np.ndarray:
 
 def integrate_pieces(model, scenario, breaks, rtol_of_piece):
     """The scenario integrated by a fresh BDF on each piece between the sorted ``breaks`` (the
-    impact among them), the tolerance of piece k ``rtol_of_piece(t_start)``; returns (peaks,
+    impact among them), with the (rtol, atol, atol_velocity) ``rtol_of_piece(t_start)``; returns (peaks,
     evaluations, t, x)."""
     opts = scenario.solver
     x0 = np.array(scenario.initial_state, float)
@@ -117,7 +117,8 @@ def integrate_pieces(model, scenario, breaks, rtol_of_piece):
         rows = np.flatnonzero((t_out > ta) & (t_out <= tb))
         tp = np.append(t_out[rows], tb)
         xp = np.zeros((tp.size, x0.size))
-        o = replace(opts, rtol=rtol_of_piece(ta)[0], atol=rtol_of_piece(ta)[1], atol_velocity=rtol_of_piece(ta)[2])
+        rtol, atol, atol_velocity = rtol_of_piece(ta)
+        o = replace(opts, rtol=rtol, atol=atol, atol_velocity=atol_velocity)
         args = integrator_arguments(A, inp, o, o.atol_vector(), y, ta, tb, tp, xp)
         r = integ.bdf(*args, np.zeros(4), np.zeros((0, 3)), o.newton_tol)
         if r[0] != integ.SUCCESS:

@@ -84,14 +84,13 @@ def test_a_pointer_refuses_a_kernel_of_another_return_type():
         p.__wrapper_address__()
 
 
-def _caller_and_its_ir(pointer_or_function, x):
-    """A compiled caller of a first-class float -> float function, its result for x, and its
-    LLVM IR."""
+def _caller_and_its_ir(pointer_or_function, *args):
+    """A compiled caller of a first-class function: its result for ``args``, and its LLVM IR."""
     @numba.njit
-    def call(f, x):
-        return f(x) + 1.0
+    def call(f, *args):
+        return f(*args)
 
-    y = call(pointer_or_function, x)
+    y = call(pointer_or_function, *args)
     (cres,) = call.overloads.values()
     return y, cres.library.get_llvm_str()
 
@@ -105,7 +104,7 @@ def test_a_call_through_a_kernel_pointer_is_lowered_to_the_native_call_alone():
         return 3.0 * x
 
     y, ir = _caller_and_its_ir(kp.KernelPointer(thrice, types.float64(types.float64)), 2.0)
-    assert y == 7.0
+    assert y == 6.0
     assert "fptr_of_" not in ir and "PyGILState_Ensure" not in ir
 
     @numba.cfunc(types.float64(types.int64))
@@ -113,7 +112,7 @@ def test_a_call_through_a_kernel_pointer_is_lowered_to_the_native_call_alone():
         return 3.0 * x
 
     y, ir = _caller_and_its_ir(thrice_c, 2)
-    assert y == 7.0
+    assert y == 6.0
     assert "fptr_of_" in ir
 
 
@@ -130,15 +129,7 @@ def test_a_first_class_function_without_a_native_address_raises_instead_of_a_fal
         return x * k
 
     with pytest.raises(RuntimeError, match="without its native address"):
-        _caller_and_its_ir_2(twin, 2.0)
-
-
-def _caller_and_its_ir_2(f, x):
-    @numba.njit
-    def call(f, x):
-        return f(x, numba.int8(3))
-
-    return call(f, x)
+        _caller_and_its_ir(twin, 2.0, np.int8(3))
 
 
 def test_compiled_entry_is_the_specialisation_the_dispatcher_ran(model, crash):
